@@ -1,0 +1,21 @@
+"""Single-station models, by name: ``state-space`` (Eq. 20) and ``exact``."""
+
+from __future__ import annotations
+
+from ..errors import ParameterError
+from .base import SERIES_RANGE_RAD, STATE_LABELS, StationModel
+from .exact import ExactModel
+from .state_space import StateSpaceModel
+
+__all__ = ["MODELS", "build_model", "StationModel", "StateSpaceModel", "ExactModel", "STATE_LABELS", "SERIES_RANGE_RAD"]
+
+MODELS = {"state-space": StateSpaceModel, "exact": ExactModel}
+
+
+def build_model(name, station, *, series_terms=5, **options):
+    """The model called ``name`` for ``station``; ``series_terms`` applies to the state-space model."""
+    if name not in MODELS:
+        raise ParameterError(f"model = {name!r}: allowed values are {', '.join(MODELS)}")
+    if name == "state-space":
+        return StateSpaceModel(station, series_terms=series_terms, **options)
+    return MODELS[name](station, **options)

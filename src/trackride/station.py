@@ -1,0 +1,345 @@
+"""Station parameter sets: validation, presets and the TOML file format.
+
+A station file has one ``[station]`` table whose keys carry their unit (angles in
+degrees at this boundary only; the :class:`Station` object holds SI units, radians)::
+
+    [station]
+    name = "my-station"                # optional
+    source = "where the numbers come from"   # optional
+    sprung_mass_kg = 3700.0            # M
+    unsprung_mass_kg = 300.0           # m_l
+    arm_length_m = 0.50                # L
+    arm_angle_rebound_deg = 55.0       # alpha_l, from the downward vertical
+    crank_radius_m = 0.11              # L_c
+    rod_length_m = 0.30                # L_p
+    crank_angle_beta_deg = 40.0        # beta
+    crank_angle_gamma_deg = 10.0       # gamma
+    rod_angle_delta_deg = 15.0         # delta
+    lever_arm_m = 0.1                  # L_o, optional: default f1(phi_st)
+    piston_diameter_m = 0.10           # d
+    gas_volume_m3 = 1.5e-3             # V_o
+    polytropic_index = 1.4             # n
+    charging_pressure_pa = 11.4e6      # P_reb
+    damping_ns_per_m = 2.5e5           # c
+    track_stiffness_n_per_m = 1.8e6    # k_t
+    gravity_mps2 = 9.81                # optional
+    bump_stop_deg = 60.0               # optional: default where V = 0.2 V_o
+    stop_stiffness_nm_per_rad = 4.5e6  # optional: default 10 k_t L^2
+
+Stops: the rebound stop sits at full rebound (phi = 0, x = 0), the bump stop at
+``bump_stop_deg`` of arm rotation from full rebound. Both are elastic rotational springs
+on the arm of stiffness ``stop_stiffness_nm_per_rad``; the default, 10 k_t L^2, makes a
+stop ten times stiffer at the wheel than the track (a wheel-on-stop mode of a few tens
+of Hz), stiff enough to hold the stroke and soft enough for an explicit integrator.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, fields, replace
+from functools import cached_property
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .errors import ParameterError
+
+__all__ = ["Station", "load_station", "station_from_mapping", "PRESETS", "preset_names", "BUMP_STOP_VOLUME_FRACTION"]
+
+#: Default bump stop: where the gas volume would fall to this fraction of V_o.
+BUMP_STOP_VOLUME_FRACTION = 0.2
+#: Default stop stiffness as a multiple of k_t L^2 [N m/rad].
+STOP_STIFFNESS_FACTOR = 10.0
+
+# file key -> (Station field, converter to SI, required)
+_DEG = math.radians
+_KEYS = {
+    "sprung_mass_kg": ("sprung_mass_kg", float, True),
+    "unsprung_mass_kg": ("unsprung_mass_kg", float, True),
+    "arm_length_m": ("arm_length_m", float, True),
+    "arm_angle_rebound_deg": ("arm_angle_rebound_rad", _DEG, True),
+    "crank_radius_m": ("crank_radius_m", float, True),
+    "rod_length_m": ("rod_length_m", float, True),
+    "crank_angle_beta_deg": ("crank_angle_beta_rad", _DEG, True),
+    "crank_angle_gamma_deg": ("crank_angle_gamma_rad", _DEG, True),
+    "rod_angle_delta_deg": ("rod_angle_delta_rad", _DEG, True),
+    "lever_arm_m": ("lever_arm_m", float, False),
+    "piston_diameter_m": ("piston_diameter_m", float, True),
+    "gas_volume_m3": ("gas_volume_m3", float, True),
+    "polytropic_index": ("polytropic_index", float, True),
+    "charging_pressure_pa": ("charging_pressure_pa", float, True),
+    "damping_ns_per_m": ("damping_ns_per_m", float, True),
+    "track_stiffness_n_per_m": ("track_stiffness_n_per_m", float, True),
+    "gravity_mps2": ("gravity_mps2", float, False),
+    "bump_stop_deg": ("bump_stop_rad", _DEG, False),
+    "stop_stiffness_nm_per_rad": ("stop_stiffness_nm_per_rad", float, False),
+}
+_TEXT_KEYS = ("name", "source")
+
+# Station field -> (lower, upper, lower inclusive, upper inclusive, allowed text, file key)
+_RANGES = {
+    "sprung_mass_kg": (0.0, math.inf, False, False, "> 0"),
+    "unsprung_mass_kg": (0.0, math.inf, False, False, "> 0"),
+    "arm_length_m": (0.0, math.inf, False, False, "> 0"),
+    "arm_angle_rebound_rad": (0.0, math.pi, False, False, "between 0 and 180 deg, exclusive"),
+    "crank_radius_m": (0.0, math.inf, False, False, "> 0"),
+    "rod_length_m": (0.0, math.inf, False, False, "> 0"),
+    "crank_angle_beta_rad": (-math.pi, math.pi, True, True, "between -180 and 180 deg"),
+    "crank_angle_gamma_rad": (-math.pi, math.pi, True, True, "between -180 and 180 deg"),
+    "rod_angle_delta_rad": (-math.pi / 2, math.pi / 2, False, False, "between -90 and 90 deg, exclusive"),
+    "lever_arm_m": (0.0, math.inf, False, False, "> 0 (or absent: f1 at static equilibrium)"),
+    "piston_diameter_m": (0.0, math.inf, False, False, "> 0"),
+    "gas_volume_m3": (0.0, math.inf, False, False, "> 0"),
+    "polytropic_index": (1.0, 2.0, True, True, "between 1 (isothermal) and 2"),
+    "charging_pressure_pa": (0.0, math.inf, False, False, "> 0 (absolute pressure)"),
+    "damping_ns_per_m": (0.0, math.inf, True, False, ">= 0"),
+    "track_stiffness_n_per_m": (0.0, math.inf, False, False, "> 0"),
+    "gravity_mps2": (0.0, math.inf, False, False, "> 0"),
+    "bump_stop_rad": (0.0, math.pi, False, False, "between 0 and 180 deg, exclusive"),
+    "stop_stiffness_nm_per_rad": (0.0, math.inf, False, False, "> 0"),
+}
+_FILE_KEY = {field: key for key, (field, _, _) in _KEYS.items()}
+_IN_DEGREES = {field for key, (field, conv, _) in _KEYS.items() if conv is _DEG}
+
+
+def _shown(field, value):
+    """A value as the user wrote it: degrees for angles."""
+    if value is None:
+        return "None"
+    return f"{math.degrees(value):.6g}" if field in _IN_DEGREES else f"{value:.6g}"
+
+
+@dataclass(frozen=True)
+class Station:
+    """One road-wheel station: hull share, trailing arm, hydro-gas strut, track. SI units.
+
+    Built once and validated in full: ranges, the slider-crank of Eq. (1) over the
+    whole stroke, the bump stop and the static equilibrium. Use :func:`load_station`
+    to build one from a file or preset, and ``station.replace(**changes)`` for a
+    variant (validated again).
+    """
+
+    sprung_mass_kg: float
+    unsprung_mass_kg: float
+    arm_length_m: float
+    arm_angle_rebound_rad: float
+    crank_radius_m: float
+    rod_length_m: float
+    crank_angle_beta_rad: float
+    crank_angle_gamma_rad: float
+    rod_angle_delta_rad: float
+    piston_diameter_m: float
+    gas_volume_m3: float
+    polytropic_index: float
+    charging_pressure_pa: float
+    damping_ns_per_m: float
+    track_stiffness_n_per_m: float
+    lever_arm_m: float | None = None
+    gravity_mps2: float = 9.81
+    bump_stop_rad: float | None = None
+    stop_stiffness_nm_per_rad: float | None = None
+    name: str = "station"
+    source: str = ""
+
+    def __post_init__(self):
+        for f in fields(self):
+            if f.name in _TEXT_KEYS:
+                if not isinstance(getattr(self, f.name), str):
+                    raise ParameterError(f"{f.name} = {getattr(self, f.name)!r}: must be text")
+                continue
+            value = getattr(self, f.name)
+            key = _FILE_KEY[f.name]
+            if value is None and f.name in ("lever_arm_m", "bump_stop_rad", "stop_stiffness_nm_per_rad"):
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ParameterError(f"{key} = {value!r}: must be a number")
+            if not math.isfinite(value):
+                raise ParameterError(f"{key} = {value!r}: must be finite")
+            lo, hi, lo_in, hi_in, allowed = _RANGES[f.name]
+            if (value < lo or (value == lo and not lo_in)) or (value > hi or (value == hi and not hi_in)):
+                raise ParameterError(f"{key} = {_shown(f.name, value)}: allowed {allowed}")
+        # geometry over the stroke and the equilibrium; both raise ParameterError subclasses
+        _ = self.bump_stop_angle_rad
+        _ = self.equilibrium
+
+    # ---- derived quantities -------------------------------------------------------
+
+    @cached_property
+    def piston_area_m2(self) -> float:
+        """Piston area A = pi d^2 / 4 [m^2]."""
+        return math.pi * self.piston_diameter_m**2 / 4.0
+
+    @cached_property
+    def bump_stop_angle_rad(self) -> float:
+        """Arm rotation of the bump stop from full rebound [rad] (given, or where V = 0.2 V_o)."""
+        return _check_stroke(self)
+
+    @cached_property
+    def bump_stop_compression_m(self) -> float:
+        """Strut compression at the bump stop [m]."""
+        from .kinematics import strut_compression
+
+        return float(strut_compression(self.bump_stop_angle_rad, self))
+
+    @cached_property
+    def stop_stiffness(self) -> float:
+        """Rotational stiffness of the rebound and bump stops [N m/rad]."""
+        if self.stop_stiffness_nm_per_rad is not None:
+            return self.stop_stiffness_nm_per_rad
+        return STOP_STIFFNESS_FACTOR * self.track_stiffness_n_per_m * self.arm_length_m**2
+
+    @cached_property
+    def equilibrium(self):
+        """Static equilibrium with the paper's lever reading (see :mod:`trackride.statics`)."""
+        from .statics import equilibrium
+
+        return equilibrium(self, "constant")
+
+    def equilibrium_for(self, lever: str):
+        """Static equilibrium for ``lever`` = "constant" (the paper's L_o) or "mechanism" (f1)."""
+        if lever == "constant":
+            return self.equilibrium
+        from .statics import equilibrium
+
+        return equilibrium(self, lever)
+
+    def replace(self, **changes) -> "Station":
+        """A validated copy with some fields changed (SI field names)."""
+        unknown = set(changes) - {f.name for f in fields(self)}
+        if unknown:
+            raise ParameterError(f"{sorted(unknown)[0]}: unknown Station field")
+        return replace(self, **changes)
+
+    def to_file_mapping(self) -> dict:
+        """The station as a ``[station]`` table of the file format (degrees, unit-named keys)."""
+        out = {"name": self.name, "source": self.source}
+        for key, (field, conv, _) in _KEYS.items():
+            value = getattr(self, field)
+            if value is None:
+                continue
+            out[key] = math.degrees(value) if conv is _DEG else value
+        return out
+
+
+def _check_stroke(station: Station) -> float:
+    """Check Eq. (1) over the stroke and return the bump-stop rotation [rad].
+
+    The mechanism must be assembled (the square root of Eq. (1) positive) and the strut
+    must compress monotonically (f1 > 0) from full rebound to the bump stop. On the way
+    to the dead point where the square root goes negative, f1 always falls through zero
+    first (f1 -> -inf there), so both are reported.
+    """
+    from .kinematics import rod_offset, strut_compression, strut_lever
+
+    s = station
+    x_limit = (1.0 - BUMP_STOP_VOLUME_FRACTION) * s.gas_volume_m3 / s.piston_area_m2
+    end = s.bump_stop_rad if s.bump_stop_rad is not None else math.pi
+    grid = np.linspace(0.0, end, 20001)
+    assembled = np.abs(rod_offset(grid, s)) < s.rod_length_m
+    bad = ~assembled | ~(strut_lever(grid, s) > 0.0)
+    x = strut_compression(grid, s)
+    first_bad = int(np.argmax(bad)) if bad.any() else None
+    if s.bump_stop_rad is None:
+        reach = np.nonzero(x >= x_limit)[0]
+        if reach.size and (first_bad is None or reach[0] < first_bad):
+            i = int(reach[0])
+            return float(brentq(lambda p: float(strut_compression(p, s)) - x_limit, grid[i - 1], grid[i], xtol=1e-14))
+        stroke = (
+            f"before the gas volume falls to {BUMP_STOP_VOLUME_FRACTION:.0%} of gas_volume_m3 "
+            f"(x = {x_limit:.4g} m, the default bump stop)"
+        )
+    else:
+        stroke = f"inside the stroke to bump_stop_deg = {math.degrees(end):g}"
+    if first_bad is not None:
+        where = f"f1 <= 0 (x stops growing) at {math.degrees(grid[first_bad]):.2f} deg of arm rotation"
+        if not assembled.all():
+            where += f" and the square root of Eq. (1) goes negative at {math.degrees(grid[np.argmin(assembled)]):.2f} deg"
+        raise ParameterError(
+            f"crank_radius_m = {s.crank_radius_m:g}, rod_length_m = {s.rod_length_m:g}, "
+            f"rod_angle_delta_deg = {math.degrees(s.rod_angle_delta_rad):g}: the slider-crank of Eq. (1) "
+            f"reaches its dead point, {where}, {stroke}; allowed: a mechanism that compresses the strut "
+            "over the whole stroke (or a smaller bump_stop_deg)"
+        )
+    if s.bump_stop_rad is None:
+        raise ParameterError(
+            f"bump_stop_deg absent: the strut reaches only x = {np.max(x):.4g} m in 180 deg of arm rotation, {stroke}; "
+            "allowed: give bump_stop_deg, or a geometry that reaches the default"
+        )
+    if x[-1] >= s.gas_volume_m3 / s.piston_area_m2:
+        raise ParameterError(
+            f"bump_stop_deg = {math.degrees(end):g}: the strut compression there ({x[-1]:.4g} m) exhausts "
+            f"gas_volume_m3 = {s.gas_volume_m3:g}; allowed: a bump stop with gas volume left"
+        )
+    return float(end)
+
+
+def station_from_mapping(table: dict, origin: str = "station") -> Station:
+    """Build a :class:`Station` from a ``[station]`` table (file keys, degrees).
+
+    ``origin`` names the file or preset in error messages.
+    """
+    if not isinstance(table, dict):
+        raise ParameterError(f"{origin}: [station] must be a table, got {type(table).__name__}")
+    unknown = [k for k in table if k not in _KEYS and k not in _TEXT_KEYS]
+    if unknown:
+        allowed = ", ".join(list(_KEYS) + list(_TEXT_KEYS))
+        raise ParameterError(f"{origin}: unknown key {unknown[0]!r} in [station]; allowed keys: {allowed}")
+    kwargs = {}
+    for key, (field, conv, required) in _KEYS.items():
+        if key not in table:
+            if required:
+                raise ParameterError(f"{origin}: missing key {key!r} in [station] (required)")
+            continue
+        value = table[key]
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(f"{origin}: {key} = {value!r}: must be a number")
+        kwargs[field] = conv(float(value))
+    for key in _TEXT_KEYS:
+        if key in table:
+            if not isinstance(table[key], str):
+                raise ParameterError(f"{origin}: {key} = {table[key]!r}: must be text")
+            kwargs[key] = table[key]
+    try:
+        return Station(**kwargs)
+    except ParameterError as exc:
+        raise type(exc)(f"{origin}: {exc}") from None
+
+
+def preset_names() -> list[str]:
+    """Names of the shipped station presets."""
+    folder = resources.files("trackride") / "data" / "presets"
+    return sorted(p.name[: -len(".toml")] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+PRESETS = tuple(preset_names())
+
+
+def load_station(path_or_preset) -> Station:
+    """A validated station from a TOML file path or a preset name (e.g. ``"representative-mbt"``)."""
+    if isinstance(path_or_preset, Station):
+        return path_or_preset
+    text = str(path_or_preset)
+    if text in PRESETS:
+        data = (resources.files("trackride") / "data" / "presets" / f"{text}.toml").read_text()
+        origin = f"preset {text!r}"
+    else:
+        path = Path(text)
+        if not path.is_file():
+            raise ParameterError(
+                f"station = {text!r}: no such file, and not a preset (presets: {', '.join(PRESETS)})"
+            )
+        data = path.read_text()
+        origin = str(path)
+    try:
+        doc = tomllib.loads(data)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{origin}: not valid TOML ({exc})") from None
+    extra = [k for k in doc if k != "station"]
+    if "station" not in doc:
+        raise ParameterError(f"{origin}: no [station] table")
+    if extra:
+        raise ParameterError(f"{origin}: unknown table or key {extra[0]!r} (only [station] is allowed)")
+    return station_from_mapping(doc["station"], origin)

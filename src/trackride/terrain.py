@@ -1,0 +1,207 @@
+"""Terrain profiles: loading, generators and the distance-to-time base input.
+
+A profile is elevation z [m] (positive up) against distance s [m] along the path,
+strictly increasing, any spacing, linearly interpolated. A vehicle at constant speed
+v [m/s] starting at ``start_m`` sees the base input (Sect. 7.1)
+
+    Y(t) = z(start + v t) - z(start),   t = distance / speed
+
+so every run starts with the wheel at its static position on the local ground.
+
+The measured ride courses shipped with trackride (``rms-course-1in``, ``-2in``,
+``-4in``, ``halfround-8in``) are Keweenaw Research Center profiles from Project Chrono
+(BSD-3-Clause, Copyright (c) 2016, Project Chrono Development Team); see
+``trackride/data/terrain/README.md``.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import TerrainError
+
+__all__ = [
+    "Profile",
+    "load_terrain",
+    "shipped_terrains",
+    "sinusoid",
+    "half_sine_bump",
+    "ramp",
+    "step",
+    "flat",
+]
+
+_SHIPPED = {
+    "rms-course-1in": "rms_course_1in.csv",
+    "rms-course-2in": "rms_course_2in.csv",
+    "rms-course-4in": "rms_course_4in.csv",
+    "halfround-8in": "halfround_8in.csv",
+}
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A terrain profile: ``distance_m`` (strictly increasing) and ``elevation_m`` [m], positive up."""
+
+    distance_m: np.ndarray
+    elevation_m: np.ndarray
+    name: str = "profile"
+    source: str = ""
+    _origin: str = field(default="", repr=False, compare=False)
+
+    def __post_init__(self):
+        where = self._origin or self.name
+        d = np.asarray(self.distance_m, dtype=float)
+        z = np.asarray(self.elevation_m, dtype=float)
+        if d.ndim != 1 or z.ndim != 1 or d.shape != z.shape:
+            raise TerrainError(f"{where}: distance_m and elevation_m must be 1-D arrays of one length, got {d.shape} and {z.shape}")
+        if d.size < 2:
+            raise TerrainError(f"{where}: {d.size} point(s); a profile needs at least 2")
+        bad = np.nonzero(~np.isfinite(d) | ~np.isfinite(z))[0]
+        if bad.size:
+            i = int(bad[0])
+            raise TerrainError(f"{where}: point {i} (distance {d[i]!r}, elevation {z[i]!r}) is not finite; NaN and inf are not allowed")
+        steps = np.diff(d)
+        if np.any(steps == 0.0):
+            i = int(np.nonzero(steps == 0.0)[0][0]) + 1
+            raise TerrainError(f"{where}: distance {d[i]:g} m is duplicated at point {i}; distances must be strictly increasing")
+        if np.any(steps < 0.0):
+            i = int(np.nonzero(steps < 0.0)[0][0]) + 1
+            raise TerrainError(f"{where}: distance {d[i]:g} m at point {i} is below the one before ({d[i-1]:g} m); distances must be sorted")
+        object.__setattr__(self, "distance_m", d)
+        object.__setattr__(self, "elevation_m", z)
+
+    @property
+    def length_m(self) -> float:
+        """Covered distance [m]."""
+        return float(self.distance_m[-1] - self.distance_m[0])
+
+    def elevation(self, s):
+        """Elevation [m] at distance(s) ``s`` [m], linear interpolation."""
+        return np.interp(s, self.distance_m, self.elevation_m)
+
+    def check_run(self, speed_mps: float, duration_s: float, start_m: float = 0.0) -> None:
+        """Raise :class:`TerrainError` unless the run stays on the profile."""
+        where = self._origin or self.name
+        end = start_m + speed_mps * duration_s
+        if start_m < self.distance_m[0] or end > self.distance_m[-1] * (1 + 1e-12):
+            raise TerrainError(
+                f"{where}: the run covers {start_m:g} m to {end:g} m ({speed_mps * 3.6:g} km/h for "
+                f"{duration_s:g} s) but the profile spans {self.distance_m[0]:g} m to {self.distance_m[-1]:g} m; "
+                "allowed: a start and duration that stay on the profile"
+            )
+
+    def base_input(self, speed_mps: float, duration_s: float, start_m: float = 0.0):
+        """Knots (t [s], Y [m]) of the base input Y(t) = z(start + v t) - z(start) over the run.
+
+        Linear between knots, exactly as the profile is between its points.
+        """
+        self.check_run(speed_mps, duration_s, start_m)
+        end = start_m + speed_mps * duration_s
+        z0 = float(self.elevation(start_m))
+        inside = (self.distance_m > start_m) & (self.distance_m < end)
+        s = np.concatenate([[start_m], self.distance_m[inside], [end]])
+        return (s - start_m) / speed_mps, self.elevation(s) - z0
+
+    def window(self, start_m: float, end_m: float) -> "Profile":
+        """The part of the profile between two distances [m] (for plots)."""
+        inside = (self.distance_m > start_m) & (self.distance_m < end_m)
+        s = np.concatenate([[start_m], self.distance_m[inside], [end_m]])
+        return Profile(s, self.elevation(s), name=self.name, source=self.source)
+
+
+def shipped_terrains() -> list[str]:
+    """Names of the terrain profiles shipped with trackride."""
+    return list(_SHIPPED)
+
+
+def _read_csv(text: str, origin: str) -> tuple[np.ndarray, np.ndarray]:
+    rows = list(csv.reader(text.splitlines()))
+    if not rows:
+        raise TerrainError(f"{origin}: empty file; expected a header 'distance_m,elevation_m' and data rows")
+    header = [c.strip() for c in rows[0]]
+    if header[:2] != ["distance_m", "elevation_m"]:
+        raise TerrainError(f"{origin}: header {','.join(header)!r}; expected 'distance_m,elevation_m'")
+    d, z = [], []
+    for lineno, row in enumerate(rows[1:], start=2):
+        if not row or all(not c.strip() for c in row):
+            continue
+        if len(row) < 2:
+            raise TerrainError(f"{origin}, line {lineno}: {','.join(row)!r} has {len(row)} column(s); expected distance_m,elevation_m")
+        try:
+            d.append(float(row[0]))
+            z.append(float(row[1]))
+        except ValueError:
+            raise TerrainError(f"{origin}, line {lineno}: {','.join(row[:2])!r} is not numeric") from None
+    return np.array(d), np.array(z)
+
+
+def load_terrain(path_or_name) -> Profile:
+    """A profile from a CSV file (``distance_m,elevation_m``) or a shipped name (e.g. ``rms-course-2in``)."""
+    if isinstance(path_or_name, Profile):
+        return path_or_name
+    text = str(path_or_name)
+    if text in _SHIPPED:
+        res = resources.files("trackride") / "data" / "terrain" / _SHIPPED[text]
+        d, z = _read_csv(res.read_text(), f"terrain {text!r}")
+        return Profile(d, z, name=text, source="Keweenaw Research Center ride course via Project Chrono (BSD-3-Clause)")
+    path = Path(text)
+    if not path.is_file():
+        raise TerrainError(f"terrain = {text!r}: no such file, and not a shipped profile ({', '.join(_SHIPPED)})")
+    d, z = _read_csv(path.read_text(), str(path))
+    return Profile(d, z, name=path.stem, source=str(path), _origin=str(path))
+
+
+def _grid(length_m: float, spacing_m: float, what: str) -> np.ndarray:
+    if not (length_m > 0 and math.isfinite(length_m)):
+        raise TerrainError(f"{what}: length_m = {length_m!r}; allowed > 0")
+    if not (spacing_m > 0 and spacing_m < length_m):
+        raise TerrainError(f"{what}: spacing_m = {spacing_m!r}; allowed 0 < spacing_m < length_m")
+    n = int(math.ceil(length_m / spacing_m))
+    return np.linspace(0.0, n * spacing_m, n + 1)
+
+
+def flat(length_m: float = 1000.0, spacing_m: float = 1.0) -> Profile:
+    """Level ground [m]."""
+    s = _grid(length_m, spacing_m, "flat")
+    return Profile(s, np.zeros_like(s), name="flat", source="generated")
+
+
+def sinusoid(amplitude_m: float, wavelength_m: float, length_m: float, spacing_m: float = 0.01, lead_in_m: float = 0.0) -> Profile:
+    """z = amplitude sin(2 pi (s - lead_in) / wavelength) after ``lead_in_m`` of level ground [m]."""
+    if not wavelength_m > 0:
+        raise TerrainError(f"sinusoid: wavelength_m = {wavelength_m!r}; allowed > 0")
+    s = _grid(length_m, spacing_m, "sinusoid")
+    z = np.where(s >= lead_in_m, amplitude_m * np.sin(2 * np.pi * (s - lead_in_m) / wavelength_m), 0.0)
+    return Profile(s, z, name=f"sinusoid-{amplitude_m:g}m-{wavelength_m:g}m", source="generated")
+
+
+def half_sine_bump(height_m: float, bump_length_m: float, at_m: float, length_m: float, spacing_m: float = 0.01) -> Profile:
+    """One half-sine bump of ``height_m`` and base ``bump_length_m`` starting at ``at_m`` [m]."""
+    if not bump_length_m > 0:
+        raise TerrainError(f"half_sine_bump: bump_length_m = {bump_length_m!r}; allowed > 0")
+    s = _grid(length_m, spacing_m, "half_sine_bump")
+    u = (s - at_m) / bump_length_m
+    z = np.where((u > 0) & (u < 1), height_m * np.sin(np.pi * np.clip(u, 0, 1)), 0.0)
+    return Profile(s, z, name=f"bump-{height_m:g}m-{bump_length_m:g}m", source="generated")
+
+
+def ramp(height_m: float, ramp_length_m: float, at_m: float, length_m: float, spacing_m: float = 0.01) -> Profile:
+    """Level ground rising linearly by ``height_m`` over ``ramp_length_m`` from ``at_m`` [m]."""
+    if not ramp_length_m > 0:
+        raise TerrainError(f"ramp: ramp_length_m = {ramp_length_m!r}; allowed > 0")
+    s = _grid(length_m, spacing_m, "ramp")
+    z = height_m * np.clip((s - at_m) / ramp_length_m, 0.0, 1.0)
+    return Profile(s, z, name=f"ramp-{height_m:g}m-{ramp_length_m:g}m", source="generated")
+
+
+def step(height_m: float, at_m: float, length_m: float, spacing_m: float = 0.01) -> Profile:
+    """A step of ``height_m`` at ``at_m`` [m], as a ramp over one grid spacing."""
+    p = ramp(height_m, spacing_m, at_m, length_m, spacing_m)
+    return Profile(p.distance_m, p.elevation_m, name=f"step-{height_m:g}m", source="generated")

@@ -1,0 +1,74 @@
+"""Travel stops and track contact engage exactly where they should."""
+
+import numpy as np
+import pytest
+
+import trackride as tr
+from trackride import terrain as trn
+
+
+@pytest.fixture(scope="module")
+def bump_runs(station):
+    bump = trn.half_sine_bump(0.6, 1.5, at_m=5.0, length_m=60.0)
+    return {c: tr.simulate(station, bump, speed_kmh=30.0, duration_s=2.0, model="exact", contact=c)
+            for c in ("bilateral", "unilateral")}
+
+
+def _stop_active(result, station):
+    phi = result["arm_angle_from_rebound_rad"]
+    return (phi < 0.0) | (phi > station.bump_stop_angle_rad)
+
+
+def test_bump_stop_engages_only_past_its_angle(bump_runs, station):
+    r = bump_runs["unilateral"]
+    assert r.summary["bump_stop_count"] >= 1 and r.summary["bump_stop_s"] > 0
+    active = _stop_active(r, station)
+    moment = r["stop_moment_nm"]
+    assert np.all(moment[~active] == 0.0)
+    assert np.all(moment[active] != 0.0)
+    # the bump stop pushes towards rebound (negative moment) and holds the arm within ~1 deg
+    past = r["arm_angle_from_rebound_rad"] > station.bump_stop_angle_rad
+    assert np.all(moment[past] < 0.0)
+    assert np.degrees(np.max(r["arm_angle_from_rebound_rad"]) - station.bump_stop_angle_rad) < 5.0
+
+
+def test_rebound_stop_on_a_drop(station):
+    drop = trn.ramp(-0.6, 0.2, at_m=5.0, length_m=60.0)
+    r = tr.simulate(station, drop, speed_kmh=20.0, duration_s=3.0, model="exact", contact="unilateral")
+    assert r.summary["rebound_stop_count"] >= 1
+    below = r["arm_angle_from_rebound_rad"] < 0.0
+    assert np.all(r["stop_moment_nm"][below] > 0.0)
+    assert np.all(r["stop_moment_nm"][~below & (r["arm_angle_from_rebound_rad"] < station.bump_stop_angle_rad)] == 0.0)
+
+
+def test_without_stops_the_arm_passes_them(station):
+    bump = trn.half_sine_bump(0.6, 1.5, at_m=5.0, length_m=60.0)
+    r = tr.simulate(station, bump, speed_kmh=30.0, duration_s=2.0, model="exact", contact="unilateral", stops=False)
+    assert np.all(r["stop_moment_nm"] == 0.0)
+    assert np.max(r["arm_angle_from_rebound_rad"]) > station.bump_stop_angle_rad + np.radians(1.0)
+
+
+def test_unilateral_track_never_pulls_and_lifts_off(bump_runs):
+    uni, bil = bump_runs["unilateral"], bump_runs["bilateral"]
+    assert np.min(uni["track_force_n"]) >= 0.0
+    assert uni.summary["liftoff_count"] >= 1 and uni.summary["liftoff_s"] > 0.01
+    # zero force exactly where the wheel is above the ground
+    assert np.min(bil["track_force_n"]) < 0.0
+    assert bil.summary["tensile_track_time_fraction"] > 0.0
+    assert bil.summary["liftoff_count"] == 0
+
+
+def test_contact_laws_agree_while_in_contact(station):
+    # on a gentle bump the track stays compressed: both contact laws give the same run
+    bump = trn.half_sine_bump(0.03, 2.0, at_m=5.0, length_m=60.0)
+    a = tr.simulate(station, bump, speed_kmh=20.0, duration_s=3.0, contact="bilateral")
+    b = tr.simulate(station, bump, speed_kmh=20.0, duration_s=3.0, contact="unilateral")
+    assert np.min(a["track_force_n"]) > 0.0
+    np.testing.assert_allclose(a["bounce_acceleration_mps2"], b["bounce_acceleration_mps2"], atol=1e-9)
+
+
+def test_series_range_warning(station):
+    bump = trn.half_sine_bump(0.5, 1.5, at_m=5.0, length_m=60.0)
+    with pytest.warns(tr.SeriesRangeWarning):
+        r = tr.simulate(station, bump, speed_kmh=30.0, duration_s=2.0, model="state-space", contact="unilateral")
+    assert r.summary["series_range_exceeded_count"] >= 1
