@@ -1,0 +1,114 @@
+"""Figures of the field, matplotlib (Agg): each function draws one figure and returns it.
+
+Each model gets one colour and line style everywhere, so overlays stay readable in
+print; axes carry their units.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..gas_spring import gas_force  # noqa: E402
+from ..kinematics import strut_compression  # noqa: E402
+
+__all__ = ["gas_force_curves", "terrain_profile", "base_input", "overlay", "spectrum", "STYLE"]
+
+STYLE = {
+    "state-space": dict(color="#d62728", ls="-", lw=1.0),
+    "exact": dict(color="#1f77b4", ls="--", lw=1.0),
+    "multibody": dict(color="#2ca02c", ls=":", lw=1.3),
+}
+
+
+def _style(name):
+    return STYLE.get(name, dict(lw=1.0))
+
+
+def gas_force_curves(station, pressures_pa=(11.4e6, 13.0e6)):
+    """Fig. 3: gas restoring force [kN] against piston displacement [mm] for charging pressures."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
+    x = np.linspace(0.0, station.bump_stop_compression_m, 300)
+    for p in pressures_pa:
+        ax.plot(x * 1e3, gas_force(x, station, p) / 1e3, label=f"P_reb = {p / 1e6:.1f} MPa")
+    x_st = station.equilibrium.x_st_m
+    ax.axvline(x_st * 1e3, color="0.5", lw=0.8, ls=":", label=f"static, {station.charging_pressure_pa / 1e6:.1f} MPa")
+    ax.set_xlabel("piston displacement x from full rebound [mm]")
+    ax.set_ylabel("gas restoring force F_p [kN]")
+    ax.set_title(f"Gas force, Eqs. (4)-(5), n = {station.polytropic_index:g}, V_o = {station.gas_volume_m3 * 1e3:g} l")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def terrain_profile(profile, start_m, end_m, title):
+    """Fig. 6: the terrain elevation [m] over the distance a run covers."""
+    w = profile.window(start_m, end_m)
+    fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+    ax.plot(w.distance_m, w.elevation_m * 1e3, color="k", lw=0.8)
+    ax.set_xlabel("distance along the course [m]")
+    ax.set_ylabel("elevation [mm]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def base_input(result, title):
+    """Figs. 7 and 11: the vertical base displacement input Y(t) [mm]."""
+    fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
+    ax.plot(result.time_s, result["terrain_m"] * 1e3, color="k", lw=0.8)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("base displacement Y [mm]")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    return fig
+
+
+def overlay(results, signal, scale, ylabel, title):
+    """Figs. 8-9 and 12-13: one signal of several models overlaid against time."""
+    fig, ax = plt.subplots(figsize=(8, 3.6), constrained_layout=True)
+    for name, r in results.items():
+        ax.plot(r.time_s, r[signal] * scale, label=name, **_style(name))
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right")
+    return fig
+
+
+def spectrum(results, title, f_max_hz=30.0):
+    """Figs. 10 and 14: FFT amplitude and Welch PSD of the bounce acceleration, models overlaid."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True, constrained_layout=True)
+    for name, r in results.items():
+        f, a = r.spectrum()
+        keep = f <= f_max_hz
+        ax1.plot(f[keep], a[keep], label=name, **_style(name))
+        f, p = r.psd()
+        keep = f <= f_max_hz
+        ax2.semilogy(f[keep], p[keep], label=name, **_style(name))
+    ax1.set_ylabel("FFT amplitude of X'' [m/s^2]")
+    ax2.set_ylabel("PSD of X'' [(m/s^2)^2/Hz]")
+    ax2.set_xlabel("frequency [Hz]")
+    ax1.set_title(title)
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right")
+    return fig
+
+
+def save(fig, path):
+    """Write a figure as PNG and close it."""
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def static_arm_angle_text(station):
+    """A one-line description of the static state, for figure captions."""
+    eq = station.equilibrium
+    x = float(strut_compression(eq.phi_st_rad, station))
+    return f"phi_st = {np.degrees(eq.phi_st_rad):.2f} deg, x_st = {x * 1e3:.1f} mm, L_o = {eq.lever_arm_m * 1e3:.1f} mm"

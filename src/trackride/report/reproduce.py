@@ -1,0 +1,186 @@
+"""The paper's study (Sect. 7) end to end: runs, figures (Figs. 3, 6-14), table and report.
+
+The paper's APG profile and its Table 2 parameters are unpublished; the defaults here
+are documented stand-ins: the ``representative-mbt`` station preset and the measured
+``rms-course-2in`` ride course (1.74 in detrended RMS, a rough cross-country course of
+the severity the paper's APG accelerations suggest) from 100 m, where its rough section
+begins. The paper's numbers are shown beside ours, labelled as the paper's: they were
+computed on its own terrain and parameters, so agreement in magnitude is not expected.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+
+from .. import metrics
+from ..linear import linearize
+from ..models import MODELS, build_model
+from ..simulation import simulate
+from ..station import load_station
+from ..terrain import load_terrain
+from . import figures
+
+__all__ = ["CASES", "PAPER_VALUES", "reproduce", "DEFAULT_TERRAIN", "DEFAULT_START_M"]
+
+#: (speed [km/h], duration [s]) of Sects. 7.1 and 7.2.
+CASES = ((20.0, 20.0), (30.0, 14.0))
+DEFAULT_TERRAIN = "rms-course-2in"
+DEFAULT_START_M = 100.0
+#: Sect. 7 / MODEL_NOTES: the paper's reported sprung-mass acceleration at CG [m/s^2].
+PAPER_VALUES = {
+    20.0: {"MBD (ADAMS)": (26.7, 4.7), "state-space": (28.8, 5.2)},
+    30.0: {"MBD (ADAMS)": (32.1, 6.3), "state-space": (29.1, 5.8)},
+}
+
+
+def reproduce(out_dir, *, station="representative-mbt", terrain=DEFAULT_TERRAIN, start_m=DEFAULT_START_M,
+              models=None, series_terms=5, sample_hz=1000.0):
+    """Run the study, write figures, ``table.csv``, ``table.md``, ``report.md``; return the table rows."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    st = load_station(station)
+    prof = load_terrain(terrain)
+    models = list(models or MODELS)
+    rows, runs, timings = [], {}, {}
+    for speed, duration in CASES:
+        runs[speed] = {}
+        for m in models:
+            t0 = time.perf_counter()
+            r = simulate(st, prof, speed_kmh=speed, duration_s=duration, start_m=start_m, model=m,
+                         series_terms=series_terms, sample_hz=sample_hz)
+            timings[(speed, m)] = time.perf_counter() - t0
+            runs[speed][m] = r
+            s = r.summary
+            rows.append({
+                "speed_kmh": speed, "duration_s": duration, "model": m,
+                "peak_acceleration_mps2": s["peak_acceleration_mps2"], "rms_acceleration_mps2": s["rms_acceleration_mps2"],
+                "peak_bounce_m": s["peak_bounce_m"], "rms_bounce_m": s["rms_bounce_m"],
+                "arm_angle_min_deg": s["arm_angle_range_deg"][0], "arm_angle_max_deg": s["arm_angle_range_deg"][1],
+                "max_gas_pressure_pa": s["max_gas_pressure_pa"], "min_track_force_n": s["min_track_force_n"],
+                "tensile_track_time_fraction": s["tensile_track_time_fraction"], "run_time_s": timings[(speed, m)],
+            })
+            r.write(out / f"run_{int(speed)}kmh_{m}")
+    _write_table(out, rows)
+    _write_figures(out, st, prof, start_m, runs)
+    _write_report(out, st, prof, terrain, start_m, rows, runs, models)
+    return rows
+
+
+def _write_table(out, rows):
+    with (out / "table.csv").open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def table_markdown(rows):
+    """The reproduction table beside the paper's values, as Markdown."""
+    lines = [
+        "| speed | source | peak X'' [m/s^2] | RMS X'' [m/s^2] | peak X [mm] | RMS X [mm] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for speed, _ in CASES:
+        for r in (r for r in rows if r["speed_kmh"] == speed):
+            lines.append(
+                f"| {speed:g} km/h | trackride {r['model']} (stand-in station and terrain) | {r['peak_acceleration_mps2']:.2f} | "
+                f"{r['rms_acceleration_mps2']:.3f} | {r['peak_bounce_m'] * 1e3:.1f} | {r['rms_bounce_m'] * 1e3:.1f} |"
+            )
+        for src, (pk, rm) in PAPER_VALUES[speed].items():
+            lines.append(f"| {speed:g} km/h | paper, {src} (its APG terrain and Table 2) | {pk:.1f} | {rm:.1f} | - | - |")
+    return "\n".join(lines)
+
+
+def _write_figures(out, st, prof, start_m, runs):
+    figures.save(figures.gas_force_curves(st), out / "fig03_gas_force.png")
+    for speed, duration in CASES:
+        res = runs[speed]
+        first = next(iter(res.values()))
+        tag = f"{int(speed)}kmh"
+        num = {20.0: (7, 8, 9, 10), 30.0: (11, 12, 13, 14)}[speed]
+        end = start_m + speed / 3.6 * duration
+        if speed == CASES[0][0]:
+            figures.save(figures.terrain_profile(prof, start_m, max(end, start_m + CASES[1][0] / 3.6 * CASES[1][1]),
+                                                 f"Fig. 6 equivalent: terrain {prof.name} from {start_m:g} m"),
+                         out / "fig06_terrain.png")
+        figures.save(figures.base_input(first, f"Fig. {num[0]} equivalent: base input at {speed:g} km/h"),
+                     out / f"fig{num[0]:02d}_input_{tag}.png")
+        figures.save(figures.overlay(res, "bounce_m", 1e3, "sprung-mass bounce X [mm]",
+                                     f"Fig. {num[1]} equivalent: bounce at CG, {speed:g} km/h"),
+                     out / f"fig{num[1]:02d}_bounce_{tag}.png")
+        figures.save(figures.overlay(res, "bounce_acceleration_mps2", 1.0, "bounce acceleration X'' [m/s^2]",
+                                     f"Fig. {num[2]} equivalent: bounce acceleration at CG, {speed:g} km/h"),
+                     out / f"fig{num[2]:02d}_acceleration_{tag}.png")
+        figures.save(figures.spectrum(res, f"Fig. {num[3]} equivalent: spectrum of bounce acceleration, {speed:g} km/h"),
+                     out / f"fig{num[3]:02d}_spectrum_{tag}.png")
+
+
+def _write_report(out, st, prof, terrain, start_m, rows, runs, models):
+    eq = st.equilibrium
+    lin = linearize(build_model("state-space", st))
+    f_d, zeta = lin.damped_modes()
+    lines = [
+        "# trackride reproduction of Banerjee et al., Sect. 7 (single station over APG at 20 and 30 km/h)",
+        "",
+        "**Stand-ins.** The paper's APG elevation data and its parameter values (Table 2 of its ref. [11]) are",
+        f"unpublished. Station: `{st.name}` ({st.source}). Terrain: `{prof.name}` from {start_m:g} m "
+        f"({prof.source}). The paper's values below were computed on its own terrain and parameters.",
+        "",
+        "## Station at static equilibrium",
+        "",
+        f"- arm rotation from full rebound phi_st = {eq.phi_st_rad * 57.29577951308232:.3f} deg "
+        f"(arm at {eq.rho_l_rad * 57.29577951308232:.2f} deg from the downward vertical)",
+        f"- strut compression x_st = {eq.x_st_m * 1e3:.2f} mm, gas pressure {eq.pressure_pa / 1e6:.2f} MPa",
+        f"- lever arm L_o = {eq.lever_arm_m * 1e3:.2f} mm ({'derived as f1(phi_st)' if eq.lever_derived else 'given'})",
+        f"- bump stop at {st.bump_stop_angle_rad * 57.29577951308232:.2f} deg from full rebound "
+        f"(x = {st.bump_stop_compression_m * 1e3:.1f} mm); stop stiffness {st.stop_stiffness:.3g} N m/rad",
+        f"- linear modes: bounce {f_d[0]:.3f} Hz (damping ratio {zeta[0]:.3f}), wheel hop {f_d[1]:.2f} Hz "
+        f"(damping ratio {zeta[1]:.3f})",
+        "",
+        "## Peak and RMS sprung-mass acceleration",
+        "",
+        table_markdown(rows),
+        "",
+        "## Agreement between our models",
+        "",
+    ]
+    for speed, _ in CASES:
+        res = runs[speed]
+        if "state-space" in res and "exact" in res:
+            a = res["state-space"]["bounce_acceleration_mps2"]
+            b = res["exact"]["bounce_acceleration_mps2"]
+            lines.append(
+                f"- {speed:g} km/h: state-space vs exact, normalised RMS difference of X''(t) "
+                f"{metrics.rms_difference(a, b):.2e}, correlation {metrics.correlation(a, b):.6f}"
+            )
+    lines += ["", "## Validity of the paper's form on this course", ""]
+    for r in rows:
+        lines.append(
+            f"- {r['speed_kmh']:g} km/h, {r['model']}: arm angle {r['arm_angle_min_deg']:.1f} to {r['arm_angle_max_deg']:.1f} deg "
+            f"about static; min track force {r['min_track_force_n'] / 1e3:.1f} kN; the bilateral track is tensile "
+            f"{100 * r['tensile_track_time_fraction']:.2f} % of the time"
+        )
+    lines += [
+        "",
+        "A negative track force means the paper's linear track pulls the wheel down: a real track cannot, and the",
+        "wheel would lift off (`--contact unilateral`). Where that share is not small the paper's model is outside",
+        "its validity on this course.",
+        "",
+        "## What differs from the paper, and why",
+        "",
+        "- Different terrain and parameters (both unpublished in the paper): magnitudes are not comparable; the",
+        "  paper's 8-11 % ADAMS/state-space difference is not reproduced here because the multibody model is not",
+        "  part of this run (see trackride's validation report when it is).",
+        "- The paper does not give its integrator; we step DOP853 interval by interval between terrain knots",
+        "  (rtol 1e-9), converged to better than 1e-5 of the RMS acceleration.",
+        "",
+        "## Figures",
+        "",
+    ]
+    for p in sorted(out.glob("fig*.png")):
+        lines.append(f"![{p.stem}]({p.name})")
+    (out / "table.md").write_text(table_markdown(rows) + "\n")
+    (out / "report.md").write_text("\n".join(lines) + "\n")
+    (out / "summary.json").write_text(json.dumps({"rows": rows, "models": models, "terrain": terrain, "start_m": start_m}, indent=2) + "\n")

@@ -1,0 +1,67 @@
+"""The command line, end to end (click's runner, in process)."""
+
+import csv
+import json
+
+import pytest
+from click.testing import CliRunner
+
+from trackride.cli import main
+from trackride.report.reproduce import PAPER_VALUES
+
+
+def test_help_for_every_command():
+    runner = CliRunner()
+    for cmd in ([], ["simulate"], ["reproduce"], ["station"]):
+        r = runner.invoke(main, cmd + ["--help"])
+        assert r.exit_code == 0 and "Usage" in r.output
+
+
+def test_simulate_writes_timeseries_and_summary(tmp_path):
+    out = tmp_path / "run"
+    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "rms-course-1in",
+                                  "--speed-kmh", "20", "--duration-s", "2", "--start-m", "100", "--model", "exact",
+                                  "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    with (out / "timeseries.csv").open() as fh:
+        rows = list(csv.reader(fh))
+    need = ["time_s", "terrain_m", "bounce_m", "bounce_velocity_mps", "bounce_acceleration_mps2", "arm_angle_rad", "arm_rate_radps"]
+    assert rows[0][: len(need)] == need
+    assert len(rows) == 2 * 1000 + 2
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("model", "speed_kmh", "duration_s", "static_arm_angle_deg", "lever_arm_m", "peak_acceleration_mps2",
+                "rms_acceleration_mps2", "peak_bounce_m", "rms_bounce_m", "arm_angle_range_deg", "max_gas_pressure_pa"):
+        assert key in summary
+    assert summary["model"] == "exact" and summary["status"] == "complete"
+
+
+def test_simulate_bad_input_is_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[station]\nsprung_mass_kg = 3700.0\n")
+    r = CliRunner().invoke(main, ["simulate", "--station", str(bad), "--terrain", "rms-course-1in", "--speed-kmh", "20",
+                                  "--duration-s", "1", "--out", str(tmp_path / "o")])
+    assert r.exit_code == 1
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "missing key 'unsprung_mass_kg'" in lines[0]
+
+
+def test_station_command():
+    r = CliRunner().invoke(main, ["station"])
+    assert r.exit_code == 0
+    info = json.loads(r.output)
+    assert 0.3 < info["bounce_frequency_hz"] < 2.0 and info["lever_arm_derived"] is True
+
+
+@pytest.mark.slow
+def test_reproduce_end_to_end(tmp_path):
+    out = tmp_path / "rep"
+    r = CliRunner().invoke(main, ["reproduce", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    for n in (3, 6, 7, 8, 9, 10, 11, 12, 13, 14):
+        assert list(out.glob(f"fig{n:02d}_*.png")), n
+    rows = json.loads((out / "summary.json").read_text())["rows"]
+    assert {(r["speed_kmh"], r["model"]) for r in rows} == {(s, m) for s in (20.0, 30.0) for m in ("state-space", "exact")}
+    for row in rows:
+        assert row["rms_acceleration_mps2"] > 0.5 and row["peak_acceleration_mps2"] > 2 * row["rms_acceleration_mps2"]
+    report = (out / "report.md").read_text()
+    assert "paper, MBD (ADAMS)" in report and f"{PAPER_VALUES[20.0]['MBD (ADAMS)'][0]:.1f}" in report
