@@ -60,7 +60,7 @@ def test_reproduce_end_to_end(tmp_path):
     for n in (3, 6, 7, 8, 9, 10, 11, 12, 13, 14):
         assert list(out.glob(f"fig{n:02d}_*.png")), n
     rows = json.loads((out / "summary.json").read_text())["rows"]
-    assert {(r["speed_kmh"], r["model"]) for r in rows} == {(s, m) for s in (20.0, 30.0) for m in ("state-space", "exact")}
+    assert {(r["speed_kmh"], r["model"]) for r in rows} == {(s, m) for s in (20.0, 30.0) for m in ("state-space", "exact", "multibody")}
     for row in rows:
         assert row["rms_acceleration_mps2"] > 0.5 and row["peak_acceleration_mps2"] > 2 * row["rms_acceleration_mps2"]
     report = (out / "report.md").read_text()

@@ -13,10 +13,10 @@ import click
 from . import __version__
 from .errors import SimulationError, TrackrideError
 from .forces import CONTACT_MODES
-from .models import MODELS
+from .models import MODEL_NAMES
 from .statics import LEVER_MODES
 
-_MODEL = click.Choice(list(MODELS))
+_MODEL = click.Choice(list(MODEL_NAMES))
 
 
 def _fail(exc):
@@ -35,17 +35,19 @@ def main():
 @click.option("--speed-kmh", type=float, required=True, help="Vehicle speed [km/h].")
 @click.option("--duration-s", type=float, required=True, help="Simulated time [s].")
 @click.option("--start-m", type=float, default=0.0, show_default=True, help="Distance along the terrain where the run starts [m].")
-@click.option("--model", type=_MODEL, default="state-space", show_default=True, help="Model: the paper's Eq. (20) or its exact counterpart.")
+@click.option("--model", type=_MODEL, default="state-space", show_default=True, help="Model: the paper's Eq. (20), its exact counterpart, or the Exudyn multibody mechanism.")
 @click.option("--series-terms", type=int, default=5, show_default=True, help="Terms of the binomial series K(phi_l) (state-space model).")
 @click.option("--sample-hz", type=float, default=1000.0, show_default=True, help="Output sample rate [Hz].")
 @click.option("--contact", type=click.Choice(CONTACT_MODES), default="bilateral", show_default=True,
               help="Track contact: the paper's linear spring, or unilateral (lift-off).")
 @click.option("--stops/--no-stops", default=True, show_default=True, help="Rebound and bump stops.")
-@click.option("--lever", type=click.Choice(LEVER_MODES), default="constant", show_default=True,
-              help="Strut lever: the paper's constant L_o, or the mechanism's f1(phi).")
-@click.option("--gravity/--no-gravity", default=False, show_default=True, help="Restore the gravity terms the paper drops.")
+@click.option("--lever", type=click.Choice(LEVER_MODES), default=None,
+              help="Strut lever: the paper's constant L_o (default), or the mechanism's f1(phi) (the multibody model's).")
+@click.option("--gravity/--no-gravity", default=None,
+              help="Restore the gravity terms the paper drops (default: no; the multibody model always has gravity).")
+@click.option("--step-s", type=float, default=None, help="Multibody model: generalized-alpha time step [s] (default 5e-4).")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder for timeseries.csv and summary.json.")
-def simulate(station, terrain, speed_kmh, duration_s, start_m, model, series_terms, sample_hz, contact, stops, lever, gravity, out_dir):
+def simulate(station, terrain, speed_kmh, duration_s, start_m, model, series_terms, sample_hz, contact, stops, lever, gravity, step_s, out_dir):
     """Simulate one station over a terrain; write DIR/timeseries.csv and DIR/summary.json."""
     from .simulation import simulate as run
 
@@ -54,7 +56,7 @@ def simulate(station, terrain, speed_kmh, duration_s, start_m, model, series_ter
             warnings.simplefilter("always")
             result = run(station, terrain, speed_kmh=speed_kmh, duration_s=duration_s, start_m=start_m, model=model,
                          series_terms=series_terms, sample_hz=sample_hz, contact=contact, stops=stops, lever=lever,
-                         gravity=gravity)
+                         gravity=gravity, step_s=step_s)
     except SimulationError as exc:
         if exc.partial_result is not None:
             exc.partial_result.write(out_dir)

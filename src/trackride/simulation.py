@@ -140,14 +140,16 @@ def simulate(
     series_terms=5,
     contact="bilateral",
     stops=True,
-    lever="constant",
-    gravity=False,
+    lever=None,
+    gravity=None,
     sample_hz=1000.0,
     method="DOP853",
     rtol=DEFAULT_RTOL,
     atol=None,
     max_step=None,
     initial_state=None,
+    step_s=None,
+    link_mass_kg=None,
 ):
     """Simulate one station over a terrain at constant speed.
 
@@ -158,16 +160,21 @@ def simulate(
     speed_kmh : vehicle speed [km/h]
     duration_s : run length [s]; the run covers ``speed * duration`` of terrain from ``start_m``
     start_m : distance along the profile where the run starts [m]
-    model : "state-space" (Eq. 20) or "exact"
+    model : "state-space" (Eq. 20), "exact", or "multibody" (Exudyn mechanism)
     series_terms : terms of the binomial series K(phi_l) (state-space model)
     contact : "bilateral" (the paper's) or "unilateral" track (lift-off)
     stops : rebound and bump stops active
-    lever : "constant" (the paper's L_o) or "mechanism" (f1)
-    gravity : restore the gravity terms the paper drops
+    lever : "constant" (the paper's L_o, default) or "mechanism" (f1); the multibody
+        model carries the mechanism's own lever
+    gravity : restore the gravity terms the paper drops (default False); the multibody
+        model has gravity on every body
     sample_hz : output sample rate [Hz]
     method, rtol, atol, max_step : the SciPy integrator and its tolerances
         (``atol`` defaults to ``rtol`` times typical state magnitudes)
     initial_state : Z(0) = [dphi_l/dt, dX/dt, phi_l, X] (SI); default at rest at static
+        (state-space and exact models)
+    step_s, link_mass_kg : generalized-alpha step [s] and rod/piston masses [kg] of the
+        multibody model (defaults in :mod:`trackride.models.multibody`)
 
     Returns a :class:`Result`. A physical failure raises a :class:`SimulationError`
     subclass whose ``partial_result`` holds the samples before it.
@@ -182,9 +189,16 @@ def simulate(
         raise ParameterError(f"start_m = {start_m!r}: must be a finite number [m]")
     if method not in METHODS:
         raise ParameterError(f"method = {method!r}: allowed values are {', '.join(METHODS)}")
-    mdl = build_model(model, station, series_terms=series_terms, contact=contact, stops=stops, lever=lever, gravity=gravity)
     speed = speed_kmh / 3.6
     t_knots, y_knots = profile.base_input(speed, duration_s, float(start_m))
+    if model == "multibody":
+        return _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops,
+                                   lever, gravity, sample_hz, step_s, link_mass_kg, initial_state)
+    if step_s is not None or link_mass_kg is not None:
+        raise ParameterError(f"step_s and link_mass_kg apply to model = 'multibody' only, not {model!r}")
+    lever = "constant" if lever is None else lever
+    gravity = False if gravity is None else gravity
+    mdl = build_model(model, station, series_terms=series_terms, contact=contact, stops=stops, lever=lever, gravity=gravity)
     atol = rtol * STATE_SCALE if atol is None else atol
     if max_step is None:
         max_step = np.inf
@@ -259,6 +273,49 @@ def simulate(
     if k < n_samples:  # the last sample sits at the end time within rounding
         Z[k:] = z_now
     return _make_result(mdl, t_samples, Z, Y, inputs, "complete", "", n_rhs_calls)
+
+
+def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops, lever,
+                        gravity, sample_hz, step_s, link_mass_kg, initial_state):
+    from .models.multibody import DEFAULT_LINK_MASS_KG, DEFAULT_STEP_S, MultibodyModel
+
+    if lever not in (None, "mechanism"):
+        raise ParameterError(f"lever = {lever!r}: the multibody model carries the mechanism's own lever (allowed: 'mechanism')")
+    if gravity not in (None, True):
+        raise ParameterError(f"gravity = {gravity!r}: the multibody model has gravity on every body (allowed: True)")
+    if initial_state is not None:
+        raise ParameterError("initial_state: the multibody model starts at its own static equilibrium (allowed: None)")
+    step_s = DEFAULT_STEP_S if step_s is None else step_s
+    link_mass_kg = DEFAULT_LINK_MASS_KG if link_mass_kg is None else link_mass_kg
+    if contact not in ("bilateral", "unilateral"):
+        raise ParameterError(f"contact = {contact!r}: allowed values are bilateral, unilateral")
+    mdl = MultibodyModel(station, contact=contact, stops=stops, step_s=step_s, link_mass_kg=link_mass_kg)
+    ratio = 1.0 / (sample_hz * step_s)
+    if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+        raise ParameterError(
+            f"step_s = {step_s:g}: the multibody model samples at its steps, so 1/sample_hz = {1 / sample_hz:g} s "
+            "must be a whole multiple of step_s"
+        )
+    inputs = {
+        "station": station.to_file_mapping(), "terrain": profile.name, "terrain_source": profile.source,
+        "speed_kmh": speed_kmh, "duration_s": duration_s, "start_m": float(start_m), "model": "multibody",
+        "contact": contact, "stops": stops, "lever": "mechanism", "gravity": True, "sample_hz": sample_hz,
+        "method": "Exudyn generalized-alpha", "step_s": step_s, "link_mass_kg": link_mass_kg,
+    }
+
+    def Y(t):
+        return np.interp(t, t_knots, y_knots)
+
+    t, Z, extras, failure = mdl.run(lambda tt: float(np.interp(tt, t_knots, y_knots)), duration_s, sample_hz)
+    sig = mdl.signals(t, Z, Y(t), extras)
+    summary = summarize(sig, mdl, inputs)
+    summary["static_arm_angle_deg"] = math.degrees(mdl.static_phi_rad)
+    result = Result(signals=sig, summary=summary, inputs=inputs, model=mdl,
+                    status="failed" if failure else "complete", message=str(failure) if failure else "")
+    if failure is not None:
+        failure.partial_result = result
+        raise failure
+    return result
 
 
 def _make_result(mdl, t, Z, Y, inputs, status, message, n_rhs_calls):

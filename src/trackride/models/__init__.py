@@ -1,4 +1,4 @@
-"""Single-station models, by name: ``state-space`` (Eq. 20) and ``exact``."""
+"""Single-station models, by name: ``state-space`` (Eq. 20), ``exact`` and ``multibody`` (Exudyn)."""
 
 from __future__ import annotations
 
@@ -7,9 +7,11 @@ from .base import SERIES_RANGE_RAD, STATE_LABELS, StationModel
 from .exact import ExactModel
 from .state_space import StateSpaceModel
 
-__all__ = ["MODELS", "build_model", "StationModel", "StateSpaceModel", "ExactModel", "STATE_LABELS", "SERIES_RANGE_RAD"]
+__all__ = ["MODELS", "MODEL_NAMES", "build_model", "StationModel", "StateSpaceModel", "ExactModel", "STATE_LABELS", "SERIES_RANGE_RAD"]
 
 MODELS = {"state-space": StateSpaceModel, "exact": ExactModel}
+#: Every model name accepted by :func:`trackride.simulate` (the multibody model runs in Exudyn).
+MODEL_NAMES = ("state-space", "exact", "multibody")
 
 
 def build_model(name, station, *, series_terms=5, **options):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 from .. import metrics
 from ..linear import linearize
-from ..models import MODELS, build_model
+from ..models import MODEL_NAMES, build_model
 from ..simulation import simulate
 from ..station import load_station
 from ..terrain import load_terrain
@@ -43,14 +43,15 @@ def reproduce(out_dir, *, station="representative-mbt", terrain=DEFAULT_TERRAIN,
     out.mkdir(parents=True, exist_ok=True)
     st = load_station(station)
     prof = load_terrain(terrain)
-    models = list(models or MODELS)
+    models = list(models or MODEL_NAMES)
     rows, runs, timings = [], {}, {}
     for speed, duration in CASES:
         runs[speed] = {}
         for m in models:
             t0 = time.perf_counter()
+            extra = {} if m == "multibody" else {"series_terms": series_terms}
             r = simulate(st, prof, speed_kmh=speed, duration_s=duration, start_m=start_m, model=m,
-                         series_terms=series_terms, sample_hz=sample_hz)
+                         sample_hz=sample_hz, **extra)
             timings[(speed, m)] = time.perf_counter() - t0
             runs[speed][m] = r
             s = r.summary
@@ -148,13 +149,18 @@ def _write_report(out, st, prof, terrain, start_m, rows, runs, models):
     ]
     for speed, _ in CASES:
         res = runs[speed]
-        if "state-space" in res and "exact" in res:
-            a = res["state-space"]["bounce_acceleration_mps2"]
-            b = res["exact"]["bounce_acceleration_mps2"]
-            lines.append(
-                f"- {speed:g} km/h: state-space vs exact, normalised RMS difference of X''(t) "
-                f"{metrics.rms_difference(a, b):.2e}, correlation {metrics.correlation(a, b):.6f}"
-            )
+        names = list(res)
+        for i, ma in enumerate(names):
+            for mb in names[i + 1:]:
+                a = res[ma]["bounce_acceleration_mps2"]
+                b = res[mb]["bounce_acceleration_mps2"]
+                pa, pb = metrics.peak(a), metrics.peak(b)
+                lines.append(
+                    f"- {speed:g} km/h, {ma} vs {mb}: normalised RMS difference of X''(t) "
+                    f"{metrics.rms_difference(a, b):.2e}, correlation {metrics.correlation(a, b):.6f}, "
+                    f"peak differs by {100 * (pa - pb) / pb:+.2f} %, RMS by "
+                    f"{100 * (metrics.rms(a) - metrics.rms(b)) / metrics.rms(b):+.2f} %"
+                )
     lines += ["", "## Validity of the paper's form on this course", ""]
     for r in rows:
         lines.append(
@@ -170,11 +176,15 @@ def _write_report(out, st, prof, terrain, start_m, rows, runs, models):
         "",
         "## What differs from the paper, and why",
         "",
-        "- Different terrain and parameters (both unpublished in the paper): magnitudes are not comparable; the",
-        "  paper's 8-11 % ADAMS/state-space difference is not reproduced here because the multibody model is not",
-        "  part of this run (see trackride's validation report when it is).",
+        "- Different terrain and parameters (both unpublished in the paper): magnitudes are not comparable.",
+        "- The paper's ADAMS and state-space models differ by 8-11 % in peak and RMS acceleration. Our multibody",
+        "  model (Exudyn) and the paper-form state-space model differ by the amounts listed above; the sources",
+        "  are the paper's simplifications (constant lever L_o for dx/dphi, dropped gravity terms, series",
+        "  truncation), each measured by `trackride validate`, which also shows the state-space options that",
+        "  remove them.",
         "- The paper does not give its integrator; we step DOP853 interval by interval between terrain knots",
-        "  (rtol 1e-9), converged to better than 1e-5 of the RMS acceleration.",
+        "  (rtol 1e-9), converged to better than 1e-5 of the RMS acceleration; the multibody model runs Exudyn's",
+        "  implicit generalized-alpha at a fixed 5e-4 s step (step error about 1e-4 of the RMS acceleration).",
         "",
         "## Figures",
         "",
