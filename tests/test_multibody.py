@@ -90,6 +90,6 @@ def test_dead_point_and_solver_failure_are_typed_with_partial_results(station):
     # a step far too large for the obstacle: the run fails in the solver, with what it had
     with pytest.raises(tr.SimulationError) as info:
         tr.simulate(station, big, speed_kmh=30.0, duration_s=2.0, model="multibody", stops=False, contact="unilateral",
-                    step_s=2e-2)
+                    step_s=2e-2, sample_hz=50.0)
     err = info.value
     assert str(err).startswith("t = ") and err.partial_result is not None and err.partial_result.status == "failed"
