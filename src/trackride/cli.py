@@ -102,6 +102,26 @@ def reproduce(out_dir, station, terrain, start_m, models):
 
 
 @main.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder for the validation report.")
+@click.option("--station", default="representative-mbt", show_default=True, help="Station TOML file or preset.")
+def validate(out_dir, station):
+    """State-space, exact and multibody models side by side, with the error budget (a few minutes)."""
+    from .report.validate import validate as run
+
+    try:
+        res = run(out_dir, station=station)
+    except TrackrideError as exc:
+        _fail(exc)
+    for r in res["pairs"]:
+        click.echo(f"{r['case']:<26} {r['pair']:<30} nrms {r['nrms_difference']:.2e}  corr {r['correlation']:.6f}  "
+                   f"peak {r['peak_difference_pct']:+.2f} %  rms {r['rms_difference_pct']:+.2f} %")
+    for r in res["budget"]:
+        click.echo(f"{r['case']:<16} {r['step']:<70} rms {r['rms_change_pct_of_multibody']:+.3f} %  "
+                   f"peak {r['peak_change_pct_of_multibody']:+.3f} %")
+    click.echo(f"\nreport: {Path(out_dir) / 'validation.md'}")
+
+
+@main.command()
 @click.option("--station", default="representative-mbt", show_default=True, help="Station TOML file or preset.")
 @click.option("--lever", type=click.Choice(LEVER_MODES), default="constant", show_default=True, help="Lever reading of the statics.")
 def station(station, lever):

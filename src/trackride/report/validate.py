@@ -1,0 +1,212 @@
+"""Three-way validation: state-space, exact and multibody models side by side, and the error budget.
+
+For every case the three models run on the same input; the table gives peak and RMS
+acceleration and RMS bounce per model, and for each model pair the normalised RMS
+difference of the acceleration histories and their correlation. The best state-space
+option (Eq. 20 with the mechanism's lever f1 and the gravity terms restored, still the
+paper's form) runs beside them.
+
+The error budget (on the reproduction runs) explains the state-space vs multibody
+difference by switching one simplification at a time, from the paper's model to the
+mechanism:
+
+    state-space (paper)                          series truncation
+    -> exact (paper form)                        constant lever L_o instead of dx/dphi
+    -> exact, lever f1                           dropped gravity terms
+    -> exact, lever f1, gravity                  lumped masses (rod and piston -> 0)
+    -> multibody, rod/piston masses ~0           integrator (generalized-alpha step)
+    -> multibody, step / 2                       ... back to the default step
+    -> multibody (default)
+
+Each row is the change between two runs, so the rows add up exactly to the total.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .. import metrics
+from ..models.multibody import DEFAULT_STEP_S
+from ..simulation import simulate
+from ..station import load_station
+from ..terrain import half_sine_bump, load_terrain
+from . import figures
+from .reproduce import CASES, DEFAULT_START_M, DEFAULT_TERRAIN
+
+__all__ = ["Case", "default_cases", "validate", "BEST_STATE_SPACE"]
+
+#: The state-space options that bring Eq. (20) to the mechanism without leaving its form.
+BEST_STATE_SPACE = {"lever": "mechanism", "gravity": True}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One validation input: terrain (name, path or Profile), speed [km/h], duration [s], start [m]."""
+
+    label: str
+    terrain: object
+    speed_kmh: float
+    duration_s: float
+    start_m: float = 0.0
+    budget: bool = False
+
+
+def default_cases():
+    """Reproduction runs, a half-sine bump and the measured courses at two speeds each."""
+    cases = [Case(f"repro-{v:g}kmh", DEFAULT_TERRAIN, v, d, DEFAULT_START_M, budget=True) for v, d in CASES]
+    cases.append(Case("bump-0.1m-20kmh", half_sine_bump(0.10, 1.0, at_m=5.0, length_m=60.0), 20.0, 4.0))
+    for name, speeds in (("rms-course-1in", (20.0, 30.0)), ("rms-course-2in", (10.0, 20.0)), ("rms-course-4in", (5.0, 10.0))):
+        for v in speeds:
+            cases.append(Case(f"{name}-{v:g}kmh", name, v, 10.0, 100.0))
+    for v in (10.0, 20.0):
+        cases.append(Case(f"halfround-8in-{v:g}kmh", "halfround-8in", v, 4.0, 45.0))
+    return cases
+
+
+def _run(st, case, model, **options):
+    return simulate(st, load_terrain(case.terrain), speed_kmh=case.speed_kmh, duration_s=case.duration_s,
+                    start_m=case.start_m, model=model, **options)
+
+
+def _pair(a, b):
+    x, y = a["bounce_acceleration_mps2"], b["bounce_acceleration_mps2"]
+    return {
+        "nrms_difference": metrics.rms_difference(x, y),
+        "correlation": metrics.correlation(x, y),
+        "peak_difference_pct": 100 * (metrics.peak(x) - metrics.peak(y)) / metrics.peak(y),
+        "rms_difference_pct": 100 * (metrics.rms(x) - metrics.rms(y)) / metrics.rms(y),
+    }
+
+
+def validate(out_dir, *, station="representative-mbt", cases=None):
+    """Run the validation; write ``validation.md``, ``models.csv``, ``pairs.csv``, ``budget.csv`` and figures."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    st = load_station(station)
+    cases = list(cases or default_cases())
+    model_rows, pair_rows, budget_rows = [], [], []
+    t_start = time.perf_counter()
+    for case in cases:
+        runs = {
+            "state-space": _run(st, case, "state-space"),
+            "exact": _run(st, case, "exact"),
+            "multibody": _run(st, case, "multibody"),
+            "state-space best": _run(st, case, "state-space", **BEST_STATE_SPACE),
+        }
+        for name, r in runs.items():
+            s = r.summary
+            model_rows.append({
+                "case": case.label, "model": name, "peak_acceleration_mps2": s["peak_acceleration_mps2"],
+                "rms_acceleration_mps2": s["rms_acceleration_mps2"], "rms_bounce_m": s["rms_bounce_m"],
+                "max_abs_arm_angle_deg": s["max_abs_arm_angle_deg"], "bump_stop_count": s["bump_stop_count"],
+                "rebound_stop_count": s["rebound_stop_count"], "tensile_track_time_fraction": s["tensile_track_time_fraction"],
+            })
+        for a, b in (("state-space", "multibody"), ("exact", "multibody"), ("state-space", "exact"), ("state-space best", "multibody")):
+            pair_rows.append({"case": case.label, "pair": f"{a} vs {b}", **_pair(runs[a], runs[b])})
+        shown = {k: runs[k] for k in ("state-space", "exact", "multibody")}
+        figures.save(figures.spectrum(shown, f"{case.label}: spectrum of bounce acceleration"), out / f"spectrum_{case.label}.png")
+        figures.save(figures.overlay(shown, "bounce_acceleration_mps2", 1.0, "bounce acceleration X'' [m/s^2]",
+                                     f"{case.label}: bounce acceleration"), out / f"acceleration_{case.label}.png")
+        if case.budget:
+            budget_rows += _budget(st, case, runs)
+    elapsed = time.perf_counter() - t_start
+    _write_csv(out / "models.csv", model_rows)
+    _write_csv(out / "pairs.csv", pair_rows)
+    if budget_rows:
+        _write_csv(out / "budget.csv", budget_rows)
+    _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed)
+    return {"models": model_rows, "pairs": pair_rows, "budget": budget_rows}
+
+
+def _budget(st, case, runs):
+    chain = [
+        ("state-space (paper)", runs["state-space"], None),
+        ("exact (paper form)", runs["exact"], "series truncation of Eqs. (11), (13)-(14)"),
+        ("exact, lever f1", _run(st, case, "exact", lever="mechanism"), "constant lever L_o instead of dx/dphi = f1"),
+        ("exact, lever f1, gravity", _run(st, case, "exact", lever="mechanism", gravity=True), "dropped gravity terms"),
+        ("multibody, rod/piston mass 1e-7 kg, step / 2", _run(st, case, "multibody", link_mass_kg=1e-7, step_s=DEFAULT_STEP_S / 2),
+         "lumped-mass model vs mechanism with massless links (formulation; should be ~0)"),
+        ("multibody, step / 2", _run(st, case, "multibody", step_s=DEFAULT_STEP_S / 2), "rod and piston masses (default)"),
+        ("multibody (default)", runs["multibody"], f"integrator: generalized-alpha step {DEFAULT_STEP_S:g} s vs half of it"),
+    ]
+    ref = runs["multibody"]
+    rows = []
+    for (name_a, a, _), (name_b, b, why) in zip(chain, chain[1:]):
+        d = _pair(a, ref)
+        e = _pair(b, ref)
+        rows.append({
+            "case": case.label, "step": why, "from": name_a, "to": name_b,
+            "rms_change_pct_of_multibody": d["rms_difference_pct"] - e["rms_difference_pct"],
+            "peak_change_pct_of_multibody": d["peak_difference_pct"] - e["peak_difference_pct"],
+            "nrms_difference_between_runs": metrics.rms_difference(a["bounce_acceleration_mps2"], b["bounce_acceleration_mps2"]),
+        })
+    total = _pair(runs["state-space"], ref)
+    rows.append({"case": case.label, "step": "total: state-space (paper) vs multibody", "from": "state-space (paper)",
+                 "to": "multibody (default)", "rms_change_pct_of_multibody": total["rms_difference_pct"],
+                 "peak_change_pct_of_multibody": total["peak_difference_pct"], "nrms_difference_between_runs": total["nrms_difference"]})
+    return rows
+
+
+def _write_csv(path, rows):
+    with path.open("w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+
+def _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed):
+    lines = [
+        "# trackride validation: state-space, exact and multibody models",
+        "",
+        f"Station `{st.name}` ({st.source}). Multibody: Exudyn, generalized-alpha, step {DEFAULT_STEP_S:g} s.",
+        "`state-space best` is Eq. (20) with the mechanism's lever f1 and the gravity terms restored "
+        "(`lever='mechanism', gravity=True`).",
+        "",
+        "## Peak and RMS acceleration, RMS bounce",
+        "",
+        "| case | model | peak X'' [m/s^2] | RMS X'' [m/s^2] | RMS X [mm] | max abs phi_l [deg] | stops (bump/rebound) | tensile track [%] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in model_rows:
+        lines.append(
+            f"| {r['case']} | {r['model']} | {r['peak_acceleration_mps2']:.3f} | {r['rms_acceleration_mps2']:.4f} | "
+            f"{r['rms_bounce_m'] * 1e3:.2f} | {r['max_abs_arm_angle_deg']:.1f} | {r['bump_stop_count']}/{r['rebound_stop_count']} | "
+            f"{100 * r['tensile_track_time_fraction']:.2f} |"
+        )
+    lines += [
+        "",
+        "## Model pairs: acceleration time histories",
+        "",
+        "| case | pair | normalised RMS difference | correlation | peak diff [%] | RMS diff [%] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in pair_rows:
+        lines.append(
+            f"| {r['case']} | {r['pair']} | {r['nrms_difference']:.2e} | {r['correlation']:.6f} | "
+            f"{r['peak_difference_pct']:+.3f} | {r['rms_difference_pct']:+.3f} |"
+        )
+    if budget_rows:
+        lines += [
+            "",
+            "## Error budget: state-space (paper form) vs multibody, one simplification at a time",
+            "",
+            "Each row switches one simplification off; its change of RMS and peak acceleration is given in % of the "
+            "multibody value, and the rows add up to the total.",
+            "",
+            "| case | simplification removed | RMS change [%] | peak change [%] | normalised RMS difference between the two runs |",
+            "|---|---|---|---|---|",
+        ]
+        for r in budget_rows:
+            lines.append(
+                f"| {r['case']} | {r['step']} | {r['rms_change_pct_of_multibody']:+.3f} | {r['peak_change_pct_of_multibody']:+.3f} | "
+                f"{r['nrms_difference_between_runs']:.2e} |"
+            )
+    lines += ["", f"Wall time {elapsed:.0f} s.", "", "## Figures", ""]
+    for p in sorted(out.glob("*.png")):
+        lines.append(f"![{p.stem}]({p.name})")
+    (out / "validation.md").write_text("\n".join(lines) + "\n")
+    (out / "validation.json").write_text(json.dumps({"models": model_rows, "pairs": pair_rows, "budget": budget_rows}, indent=2) + "\n")
