@@ -29,8 +29,10 @@ from .terrain import load_terrain
 __all__ = ["simulate", "Result", "SeriesRangeWarning", "TIMESERIES_COLUMNS", "METHODS", "DEFAULT_RTOL"]
 
 METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF, "LSODA": LSODA}
-#: Default relative tolerance; the convergence test shows it is far below model differences.
+#: Default relative tolerances of the SciPy and the compiled engine; the convergence tests
+#: show both far below model differences (< 1e-5 of the RMS acceleration).
 DEFAULT_RTOL = 1e-9
+FAST_RTOL = 1e-7
 #: Typical magnitudes of the states [rad/s, m/s, rad, m]; atol = rtol * scale.
 STATE_SCALE = np.array([1.0, 0.1, 0.1, 0.01])
 
@@ -144,12 +146,13 @@ def simulate(
     gravity=None,
     sample_hz=1000.0,
     method="DOP853",
-    rtol=DEFAULT_RTOL,
+    rtol=None,
     atol=None,
     max_step=None,
     initial_state=None,
     step_s=None,
     link_mass_kg=None,
+    engine="auto",
 ):
     """Simulate one station over a terrain at constant speed.
 
@@ -169,12 +172,17 @@ def simulate(
     gravity : restore the gravity terms the paper drops (default False); the multibody
         model has gravity on every body
     sample_hz : output sample rate [Hz]
-    method, rtol, atol, max_step : the SciPy integrator and its tolerances
-        (``atol`` defaults to ``rtol`` times typical state magnitudes)
+    method, rtol, atol, max_step : the SciPy integrator and its tolerances (``rtol``
+        defaults to 1e-9 for SciPy, 1e-7 for the fast engine; ``atol`` to ``rtol`` times
+        typical state magnitudes)
     initial_state : Z(0) = [dphi_l/dt, dX/dt, phi_l, X] (SI); default at rest at static
         (state-space and exact models)
     step_s, link_mass_kg : generalized-alpha step [s] and rod/piston masses [kg] of the
         multibody model (defaults in :mod:`trackride.models.multibody`)
+    engine : for the state-space and exact models, "scipy" (the reference: SciPy's
+        ``method`` stepped between terrain knots), "fast" (the compiled Dormand-Prince
+        path of :mod:`trackride.fast`; ``method`` must stay at its default) or "auto"
+        (fast where Numba is installed, else scipy)
 
     Returns a :class:`Result`. A physical failure raises a :class:`SimulationError`
     subclass whose ``partial_result`` holds the samples before it.
@@ -184,7 +192,6 @@ def simulate(
     speed_kmh = _positive("speed_kmh", speed_kmh, "km/h")
     duration_s = _positive("duration_s", duration_s, "s")
     sample_hz = _positive("sample_hz", sample_hz, "Hz")
-    rtol = _positive("rtol", rtol, "-")
     if isinstance(start_m, bool) or not isinstance(start_m, (int, float)) or not math.isfinite(start_m):
         raise ParameterError(f"start_m = {start_m!r}: must be a finite number [m]")
     if method not in METHODS:
@@ -199,12 +206,18 @@ def simulate(
     lever = "constant" if lever is None else lever
     gravity = False if gravity is None else gravity
     mdl = build_model(model, station, series_terms=series_terms, contact=contact, stops=stops, lever=lever, gravity=gravity)
-    atol = rtol * STATE_SCALE if atol is None else atol
     if max_step is None:
         max_step = np.inf
     y0 = mdl.initial_state() if initial_state is None else np.asarray(initial_state, dtype=float)
     if y0.shape != (4,):
         raise ParameterError(f"initial_state has shape {y0.shape}: must be 4 values [dphi_l/dt, dX/dt, phi_l, X]")
+    engine = _engine(engine, method, max_step)
+    if engine == "fast" and atol is not None:
+        raise ParameterError("atol: the fast engine scales its absolute tolerance from rtol; atol applies to engine = 'scipy' only")
+    if rtol is None:
+        rtol = FAST_RTOL if engine == "fast" else DEFAULT_RTOL
+    rtol = _positive("rtol", rtol, "-")
+    atol = rtol * STATE_SCALE if atol is None else atol
 
     def Y(t):
         return np.interp(t, t_knots, y_knots)
@@ -231,6 +244,9 @@ def simulate(
         "method": method,
         "rtol": rtol,
     }
+    inputs["engine"] = engine
+    if engine == "fast":
+        return _simulate_fast(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, rtol)
     n_rhs_calls = 0
     z_now, h = y0, None
     try:
@@ -273,6 +289,32 @@ def simulate(
     if k < n_samples:  # the last sample sits at the end time within rounding
         Z[k:] = z_now
     return _make_result(mdl, t_samples, Z, Y, inputs, "complete", "", n_rhs_calls)
+
+
+ENGINES = ("auto", "scipy", "fast")
+
+
+def _engine(engine, method, max_step):
+    from . import fast
+
+    if engine not in ENGINES:
+        raise ParameterError(f"engine = {engine!r}: allowed values are {', '.join(ENGINES)}")
+    if engine == "auto":
+        engine = "fast" if fast.available() and method == "DOP853" and max_step in (None, np.inf) else "scipy"
+    if engine == "fast" and (method != "DOP853" or max_step not in (None, np.inf)):
+        raise ParameterError(f"method = {method!r}, max_step = {max_step!r}: apply to engine = 'scipy' only")
+    return engine
+
+
+def _simulate_fast(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, rtol):
+    from . import fast
+
+    mdl.check_state(0.0, y0)
+    Z, D, filled, err, n_rhs = fast.integrate(fast.FastCase(mdl, t_knots, y_knots, t_samples, y0), rtol=rtol)
+    if err is not None:
+        err.partial_result = _make_result(mdl, t_samples[:filled], Z[:filled], Y, inputs, "failed", str(err), n_rhs, D[:filled])
+        raise err
+    return _make_result(mdl, t_samples, Z, Y, inputs, "complete", "", n_rhs, D)
 
 
 def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops, lever,
@@ -318,8 +360,8 @@ def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_
     return result
 
 
-def _make_result(mdl, t, Z, Y, inputs, status, message, n_rhs_calls):
-    sig = mdl.signals(t, Z, Y(t))
+def _make_result(mdl, t, Z, Y, inputs, status, message, n_rhs_calls, dZ=None):
+    sig = mdl.signals(t, Z, Y(t), dZ)
     summary = summarize(sig, mdl, inputs)
     summary["rhs_evaluations"] = int(n_rhs_calls)
     if mdl.name == "state-space" and summary["series_range_exceeded_s"] > 0:

@@ -195,10 +195,14 @@ class StationModel:
         """dZ/dt at one state (4,) and input Y [m] at time ``t`` [s] (the integrator's call)."""
         return self.derivatives(z, Y)
 
-    def signals(self, t, Z, Y):
-        """Labelled time series of a run from sampled states Z (N, 4) and inputs Y (N,)."""
+    def signals(self, t, Z, Y, dZ=None):
+        """Labelled time series of a run from sampled states Z (N, 4) and inputs Y (N,).
+
+        ``dZ`` are the derivatives at the samples when the integrator already has them.
+        """
         u1, u2, phi_l, X = Z[:, 0], Z[:, 1], Z[:, 2], Z[:, 3]
-        dZ = self.derivatives(Z, Y)
+        if dZ is None:
+            dZ = self.derivatives(Z, Y)
         phi = self.phi_st + phi_l
         x = strut_compression(phi, self.station)
         x_rate = self.strut_rate(phi_l, u1)
