@@ -120,17 +120,26 @@ def _kernels():
         u1, u2, phi, X = z[0], z[1], z[2], z[3]
         rho, L, ml = p[P_RHO], p[P_L], p[P_ML]
         phi_abs = p[P_PHIST] + phi
-        x = strut_x(phi_abs, p)
-        f1 = strut_f1(phi_abs, p)
-        if not (f1 > 0.0) or x != x:
+        # Eqs. (1) and (3) at once (one set of trigonometric calls)
+        th = p[P_TH0] - phi_abs
+        sin_th, cos_th = math.sin(th), math.cos(th)
+        h_rod = p[P_LC] * (math.cos(p[P_TH0]) - cos_th) + p[P_LP] * math.sin(p[P_DELTA])
+        r_rod = p[P_LP] * p[P_LP] - h_rod * h_rod
+        if r_rod <= 0.0:
+            return FAIL_DEAD_POINT
+        axial = math.sqrt(r_rod)
+        x = axial + p[P_LC] * (math.sin(p[P_TH0]) - sin_th) - p[P_LP] * math.cos(p[P_DELTA])
+        f1 = h_rod * p[P_LC] * sin_th / axial + p[P_LC] * cos_th
+        if not (f1 > 0.0):
             return FAIL_DEAD_POINT
         if p[P_V0] - p[P_AREA] * x <= 0.0:
             return FAIL_VOLUME
         l_phi = L * math.sin(rho + phi)
         ss = flags[F_MODEL] == 0
         # wheel rise X_phi: Eqs. (13)-(14) series or exact
+        phi2 = phi * phi
         if ss:
-            xphi = (L * math.cos(rho) * (phi / 2.0 - phi**3 / 24.0) + L * math.sin(rho) * (1.0 - phi**2 / 6.0 + phi**4 / 120.0)) * phi
+            xphi = (L * math.cos(rho) * phi * (0.5 - phi2 / 24.0) + L * math.sin(rho) * (1.0 - phi2 / 6.0 + phi2 * phi2 / 120.0)) * phi
         else:
             xphi = L * (math.cos(rho) - math.cos(rho + phi))
         s_track = p[P_S0] - (X + xphi - y)
@@ -146,11 +155,14 @@ def _kernels():
                 f_sec = strut_f1(p[P_PHIST] + 0.5 * phi, p)
             else:
                 f_sec = x_dyn / phi
+            # Eq. (11): K(phi_l) = T_st sum_k c_k u^k phi^(k-1), u = f / l2 (K / l2^n = T_st)
             u = f_sec / p[P_L2]
             acc = 0.0
-            for k in range(coeffs.shape[0], 0, -1):
-                acc = acc * phi + coeffs[k - 1] * u**k
-            k_gas = p[P_TST] * acc  # Eq. (11): K(phi_l), K / l2^n = T_st
+            term = u
+            for k in range(coeffs.shape[0]):
+                acc += coeffs[k] * term
+                term *= u * phi
+            k_gas = p[P_TST] * acc
             if flags[F_LEVER] == 1:
                 if abs(phi) < 1e-6:
                     df1 = p[P_DF1]
@@ -176,7 +188,7 @@ def _kernels():
                 q_phi -= p[P_KSTOP] * pen_b
         if flags[F_GRAVITY] == 1:
             if ss:
-                q_phi += p[P_MGL] * (math.sin(rho) * (-phi / 2.0 + phi**3 / 24.0) + math.cos(rho) * (1.0 - phi**2 / 6.0 + phi**4 / 120.0)) * phi
+                q_phi += p[P_MGL] * (math.sin(rho) * phi * (-0.5 + phi2 / 24.0) + math.cos(rho) * (1.0 - phi2 / 6.0 + phi2 * phi2 / 120.0)) * phi
             else:
                 q_phi += p[P_MGL] * (math.sin(rho + phi) - math.sin(rho))
         q_x = -ml * L * u1 * u1 * math.cos(rho + phi) + d_f
