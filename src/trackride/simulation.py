@@ -32,7 +32,7 @@ METHODS = {"DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF, "LSODA": 
 #: Default relative tolerances of the SciPy and the compiled engine; the convergence tests
 #: show both far below model differences (< 1e-5 of the RMS acceleration).
 DEFAULT_RTOL = 1e-9
-FAST_RTOL = 1e-7
+FAST_RTOL = 1e-6
 #: Typical magnitudes of the states [rad/s, m/s, rad, m]; atol = rtol * scale.
 STATE_SCALE = np.array([1.0, 0.1, 0.1, 0.01])
 
@@ -173,7 +173,7 @@ def simulate(
         model has gravity on every body
     sample_hz : output sample rate [Hz]
     method, rtol, atol, max_step : the SciPy integrator and its tolerances (``rtol``
-        defaults to 1e-9 for SciPy, 1e-7 for the fast engine; ``atol`` to ``rtol`` times
+        defaults to 1e-9 for SciPy, 1e-6 for the fast engine; ``atol`` to ``rtol`` times
         typical state magnitudes)
     initial_state : Z(0) = [dphi_l/dt, dX/dt, phi_l, X] (SI); default at rest at static
         (state-space and exact models)
