@@ -12,7 +12,7 @@ from trackride.report.reproduce import PAPER_VALUES
 
 def test_help_for_every_command():
     runner = CliRunner()
-    for cmd in ([], ["simulate"], ["reproduce"], ["station"]):
+    for cmd in ([], ["simulate"], ["reproduce"], ["validate"], ["station"], ["ride-limit"], ["metrics"], ["sweep"]):
         r = runner.invoke(main, cmd + ["--help"])
         assert r.exit_code == 0 and "Usage" in r.output
 
@@ -65,3 +65,25 @@ def test_reproduce_end_to_end(tmp_path):
         assert row["rms_acceleration_mps2"] > 0.5 and row["peak_acceleration_mps2"] > 2 * row["rms_acceleration_mps2"]
     report = (out / "report.md").read_text()
     assert "paper, MBD (ADAMS)" in report and f"{PAPER_VALUES[20.0]['MBD (ADAMS)'][0]:.1f}" in report
+
+
+def test_metrics_command_on_a_timeseries(tmp_path):
+    out = tmp_path / "run"
+    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "rms-course-2in",
+                                  "--speed-kmh", "20", "--duration-s", "5", "--start-m", "100", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(main, ["metrics", str(out / "timeseries.csv"), "--out", str(tmp_path / "m")])
+    assert r.exit_code == 0, r.output
+    res = json.loads((tmp_path / "m" / "metrics.json").read_text())
+    assert res["absorbed_power_w"] > 0 and res["weighted_rms_wk_mps2"] < res["rms_acceleration_mps2"]
+    assert (tmp_path / "m" / "metrics.png").exists()
+    r = CliRunner().invoke(main, ["metrics", str(out / "timeseries.csv"), "--column", "nope"])
+    assert r.exit_code == 1 and "no column 'nope'" in r.output
+
+
+def test_ride_limit_command(tmp_path):
+    r = CliRunner().invoke(main, ["ride-limit", "--terrain", "rms-course-4in", "--tol-kmh", "0.5", "--out", str(tmp_path)])
+    assert r.exit_code == 0, r.output
+    assert "rms-course-4in" in r.output and (tmp_path / "ride_limit_curve.png").exists()
+    line = (tmp_path / "ride_limits.csv").read_text().splitlines()[1].split(",")
+    assert 5.0 < float(line[2]) < 40.0

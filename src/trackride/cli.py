@@ -154,5 +154,119 @@ def station(station, lever):
     click.echo(json.dumps(info, indent=2))
 
 
+@main.command("ride-limit")
+@click.option("--station", default="representative-mbt", show_default=True, help="Station TOML file or preset.")
+@click.option("--terrain", "terrains", multiple=True,
+              help="Course (shipped name, CSV, or iso8608:CLASS); repeatable. Default: the shipped RMS courses.")
+@click.option("--limit-w", type=float, default=6.0, show_default=True, help="Absorbed-power limit [W].")
+@click.option("--shock-g", type=float, default=2.5, show_default=True, help="Shock limit, peak after 30 Hz low-pass [g].")
+@click.option("--model", type=click.Choice(["state-space", "exact"]), default="exact", show_default=True, help="Model.")
+@click.option("--contact", type=click.Choice(CONTACT_MODES), default="unilateral", show_default=True, help="Track contact.")
+@click.option("--tol-kmh", type=float, default=0.1, show_default=True, help="Speed tolerance of the search [km/h].")
+@click.option("--curve", is_flag=True, help="Also the ISO 8608 classes C-F, and the curve against roughness.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None, help="Folder for ride_limits.csv and the figure.")
+def ride_limit_cmd(station, terrains, limit_w, shock_g, model, contact, tol_kmh, curve, out_dir):
+    """Speeds at which absorbed power reaches its limit (6 W) and the shock peak 2.5 g, per course."""
+    from .ride_limit import DEFAULT_CURVE_TERRAINS, plot_ride_limit_curve, ride_limit_curve
+
+    names = list(terrains) or ["rms-course-1in", "rms-course-2in", "rms-course-4in"]
+    if curve:
+        names += [t for t in DEFAULT_CURVE_TERRAINS if t not in names]
+    try:
+        limits = ride_limit_curve(station, names, limit_w=limit_w, shock_limit_g=shock_g, tol_kmh=tol_kmh, model=model,
+                                  contact=contact)
+    except TrackrideError as exc:
+        _fail(exc)
+
+    def show(v):
+        return f"{v:.1f}" if v is not None else "not reached"
+
+    click.echo(f"{'course':<22} {'RMS [in]':>8} {'RMS [mm]':>8} {limit_w:g} W speed [km/h]  {shock_g:g} g speed [km/h]")
+    for lim in limits:
+        click.echo(f"{lim.terrain:<22} {lim.roughness_rms_m / 0.0254:>8.2f} {lim.roughness_rms_m * 1e3:>8.1f} "
+                   f"{show(lim.absorbed_power_speed_kmh):>20} {show(lim.shock_speed_kmh):>18}")
+    if out_dir:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        with (out / "ride_limits.csv").open("w") as fh:
+            fh.write("terrain,roughness_rms_m,absorbed_power_speed_kmh,shock_speed_kmh,limit_w,shock_limit_g\n")
+            for lim in limits:
+                fh.write(f"{lim.terrain},{lim.roughness_rms_m:.6g},{lim.absorbed_power_speed_kmh or ''},"
+                         f"{lim.shock_speed_kmh or ''},{limit_w:g},{shock_g:g}\n")
+        plot_ride_limit_curve(limits, out / "ride_limit_curve.png")
+        click.echo(f"wrote {out / 'ride_limits.csv'} and {out / 'ride_limit_curve.png'}")
+
+
+@main.command()
+@click.argument("csv_file", type=click.Path(exists=True, dir_okay=False))
+@click.option("--column", default="bounce_acceleration_mps2", show_default=True, help="Acceleration column [m/s^2].")
+@click.option("--time-column", default="time_s", show_default=True, help="Time column [s] (gives the sample rate).")
+@click.option("--sample-hz", type=float, default=None, help="Sample rate [Hz] when the file has no time column.")
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None, help="Folder for metrics.json and a figure.")
+def metrics(csv_file, column, time_column, sample_hz, out_dir):
+    """Ride metrics of an acceleration signal in a CSV file (ISO 2631-1, absorbed power, shock)."""
+    import csv as _csv
+
+    import numpy as np
+
+    from .ride import ride_metrics
+
+    with open(csv_file, newline="") as fh:
+        reader = _csv.DictReader(fh)
+        if reader.fieldnames is None or column not in reader.fieldnames:
+            raise click.ClickException(f"{csv_file}: no column {column!r} (columns: {', '.join(reader.fieldnames or [])})")
+        rows = list(reader)
+    try:
+        x = np.array([float(r[column]) for r in rows])
+        if sample_hz is None:
+            if time_column not in rows[0]:
+                raise click.ClickException(f"{csv_file}: no column {time_column!r}; give --sample-hz")
+            t = np.array([float(r[time_column]) for r in rows])
+            dt = np.diff(t)
+            if not np.allclose(dt, dt[0], rtol=1e-6):
+                raise click.ClickException(f"{csv_file}: {time_column} is not uniformly sampled")
+            sample_hz = 1.0 / dt[0]
+        res = ride_metrics(x, sample_hz)
+    except ValueError as exc:
+        raise click.ClickException(f"{csv_file}: {exc}") from None
+    width = max(len(k) for k in res)
+    for k, v in res.items():
+        click.echo(f"{k:<{width}}  {v:.6g}")
+    if out_dir:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "metrics.json").write_text(json.dumps(res, indent=2) + "\n")
+        from .report import figures
+        from .ride import weighted
+
+        fig, ax = figures.plt.subplots(figsize=(8, 3.6), constrained_layout=True)
+        tt = np.arange(x.size) / sample_hz
+        ax.plot(tt, x, lw=0.7, label=f"{column}")
+        ax.plot(tt, weighted(x, sample_hz, "Wk"), lw=0.7, label="Wk weighted")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("acceleration [m/s^2]")
+        ax.grid(alpha=0.3)
+        ax.legend()
+        figures.save(fig, out / "metrics.png")
+        click.echo(f"wrote {out / 'metrics.json'} and {out / 'metrics.png'}")
+
+
+@main.command()
+@click.argument("config", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (resumable).")
+@click.option("--scheduler", default=None, help="Address of a running dask.distributed scheduler (default: a local cluster).")
+@click.option("--workers", type=int, default=2, show_default=True, help="Worker processes of the local cluster.")
+def sweep(config, out_dir, scheduler, workers):
+    """Run a sweep file on Dask; writes sweep.csv and sweep.parquet (rows already done are kept)."""
+    from .sweep import run_sweep
+
+    try:
+        rows = run_sweep(config, out_dir, scheduler=scheduler, n_workers=workers)
+    except TrackrideError as exc:
+        _fail(exc)
+    failed = sum(1 for r in rows if r["status"] != "complete")
+    click.echo(f"{len(rows)} rows ({failed} failed): {Path(out_dir) / 'sweep.csv'}, {Path(out_dir) / 'sweep.parquet'}")
+
+
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -35,7 +35,14 @@ __all__ = [
     "ramp",
     "step",
     "flat",
+    "iso8608",
+    "ISO8608_CLASSES",
 ]
+
+#: ISO 8608 road classes: class-mean displacement PSD Gd(n0) [m^3] at n0 = 0.1 cycles/m.
+#: (Tables that list 32, 128, ... x 1e-6 give the class upper limits, twice these.)
+ISO8608_CLASSES = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
+ISO8608_N0 = 0.1
 
 _SHIPPED = {
     "rms-course-1in": "rms_course_1in.csv",
@@ -54,6 +61,8 @@ class Profile:
     name: str = "profile"
     source: str = ""
     _origin: str = field(default="", repr=False, compare=False)
+    #: (start, end) [m] of the rough section the course's roughness refers to, where known.
+    rough_section_m: tuple | None = field(default=None, compare=False)
 
     def __post_init__(self):
         where = self._origin or self.name
@@ -81,6 +90,23 @@ class Profile:
     def length_m(self) -> float:
         """Covered distance [m]."""
         return float(self.distance_m[-1] - self.distance_m[0])
+
+    def detrended_rms(self, start_m=None, end_m=None) -> float:
+        """RMS elevation [m] after removing the least-squares line (the ride-course roughness).
+
+        Over ``[start_m, end_m]``, by default the rough section where known, else the whole
+        profile; on a uniform grid of the profile's median spacing.
+        """
+        lo, hi = self.rough_section_m or (self.distance_m[0], self.distance_m[-1])
+        lo = lo if start_m is None else start_m
+        hi = hi if end_m is None else end_m
+        if not hi > lo:
+            raise TerrainError(f"{self._origin or self.name}: detrended_rms window {lo:g} m to {hi:g} m is empty")
+        step = float(np.median(np.diff(self.distance_m)))
+        s = np.arange(lo, hi + 0.5 * step, step)
+        z = self.elevation(s)
+        coef = np.polyfit(s - s.mean(), z, 1)
+        return float(np.sqrt(np.mean((z - np.polyval(coef, s - s.mean())) ** 2)))
 
     def elevation(self, s):
         """Elevation [m] at distance(s) ``s`` [m], linear interpolation."""
@@ -150,7 +176,9 @@ def load_terrain(path_or_name) -> Profile:
     if text in _SHIPPED:
         res = resources.files("trackride") / "data" / "terrain" / _SHIPPED[text]
         d, z = _read_csv(res.read_text(), f"terrain {text!r}")
-        return Profile(d, z, name=text, source="Keweenaw Research Center ride course via Project Chrono (BSD-3-Clause)")
+        rough = (100.0, 404.8) if text.startswith("rms-course") else None
+        return Profile(d, z, name=text, source="Keweenaw Research Center ride course via Project Chrono (BSD-3-Clause)",
+                       rough_section_m=rough)
     path = Path(text)
     if not path.is_file():
         raise TerrainError(f"terrain = {text!r}: no such file, and not a shipped profile ({', '.join(_SHIPPED)})")
@@ -205,3 +233,47 @@ def step(height_m: float, at_m: float, length_m: float, spacing_m: float = 0.01)
     """A step of ``height_m`` at ``at_m`` [m], as a ramp over one grid spacing."""
     p = ramp(height_m, spacing_m, at_m, length_m, spacing_m)
     return Profile(p.distance_m, p.elevation_m, name=f"step-{height_m:g}m", source="generated")
+
+
+def iso8608(road_class, length_m, *, spacing_m=0.05, seed=0, waviness=2.0, band_cycles_per_m=(0.011, 2.83),
+            gd_n0_m3=None, lead_in_m=0.0) -> Profile:
+    """An ISO 8608 random road profile of class ``road_class`` ("A".."H") [m].
+
+    Displacement PSD (one-sided) Gd(n) = Gd(n0) (n / n0)^-w, n0 = 0.1 cycles/m, w =
+    ``waviness`` (2), with the class-mean Gd(n0) of :data:`ISO8608_CLASSES` (or
+    ``gd_n0_m3``). Built as a sum of cosines on the frequency grid k / L of the profile
+    length, amplitude sqrt(2 Gd(n_k) dn), uniform random phase (``seed``), over the
+    spatial band ``band_cycles_per_m`` (default the standard's 0.011 to 2.83 cycles/m);
+    evaluated by an inverse FFT on a grid of ``spacing_m``. ``lead_in_m`` of level
+    ground is prepended, blending into the profile over one metre.
+    """
+    if gd_n0_m3 is None:
+        if road_class not in ISO8608_CLASSES:
+            raise TerrainError(f"iso8608: road_class = {road_class!r}; allowed {', '.join(ISO8608_CLASSES)}")
+        gd_n0_m3 = ISO8608_CLASSES[road_class]
+    n_lo, n_hi = band_cycles_per_m
+    if not (0 < n_lo < n_hi):
+        raise TerrainError(f"iso8608: band_cycles_per_m = {band_cycles_per_m!r}; allowed 0 < low < high")
+    if not n_hi <= 0.5 / spacing_m:
+        raise TerrainError(f"iso8608: band upper edge {n_hi:g} cycles/m is above the grid's Nyquist {0.5 / spacing_m:g}; reduce spacing_m")
+    s = _grid(length_m, spacing_m, "iso8608")
+    n_pts = s.size
+    dn = 1.0 / (n_pts * spacing_m)
+    n = np.arange(n_pts // 2 + 1) * dn
+    in_band = (n >= n_lo) & (n <= n_hi)
+    gd = np.zeros_like(n)
+    gd[in_band] = gd_n0_m3 * (n[in_band] / ISO8608_N0) ** (-waviness)
+    rng = np.random.default_rng(seed)
+    phase = rng.uniform(0.0, 2 * np.pi, n.size)
+    amp = np.sqrt(2.0 * gd * dn)
+    # irfft: x_j = (1/N) sum_k X_k e^{2 pi i k j / N}; a cosine of amplitude a needs |X_k| = a N / 2
+    spectrum = amp * n_pts / 2.0 * np.exp(1j * phase)
+    z = np.fft.irfft(spectrum, n=n_pts)
+    if lead_in_m > 0:
+        blend = np.clip(s / 1.0, 0.0, 1.0)
+        z = z * blend
+        s = np.concatenate([np.arange(0.0, lead_in_m, spacing_m), s + lead_in_m])
+        z = np.concatenate([np.zeros(s.size - z.size), z])
+    label = road_class if road_class else f"Gd={gd_n0_m3:g}"
+    return Profile(s, z, name=f"iso8608-{label}-seed{seed}", source=f"ISO 8608 class {label}, w = {waviness:g}, seed {seed}",
+                   rough_section_m=(float(lead_in_m), float(s[-1])))
