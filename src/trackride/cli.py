@@ -138,12 +138,7 @@ def station(station, lever):
         _fail(exc)
     info = {
         "name": st.name,
-        "static_arm_angle_deg": math.degrees(eq.phi_st_rad),
-        "static_arm_angle_from_vertical_deg": math.degrees(eq.rho_l_rad),
-        "static_strut_compression_m": eq.x_st_m,
-        "static_gas_pressure_pa": eq.pressure_pa,
-        "lever_arm_m": eq.lever_arm_m,
-        "lever_arm_derived": eq.lever_derived,
+        **eq.as_dict(),
         "bump_stop_deg": math.degrees(st.bump_stop_angle_rad),
         "stop_stiffness_nm_per_rad": st.stop_stiffness,
         "bounce_frequency_hz": float(f_d[0]),

@@ -95,18 +95,8 @@ def _kernels():
     jit = numba.njit(cache=True, fastmath=False, nogil=True)
 
     @jit
-    def strut_x(phi, p):
-        # Eq. (1)
-        th = p[P_TH0] - phi
-        h = p[P_LC] * (math.cos(p[P_TH0]) - math.cos(th)) + p[P_LP] * math.sin(p[P_DELTA])
-        r = p[P_LP] * p[P_LP] - h * h
-        if r <= 0.0:
-            return math.nan
-        return math.sqrt(r) + p[P_LC] * (math.sin(p[P_TH0]) - math.sin(th)) - p[P_LP] * math.cos(p[P_DELTA])
-
-    @jit
     def strut_f1(phi, p):
-        # Eq. (3)
+        # Eq. (3), for the secant's small-angle limit (rhs evaluates Eqs. 1 and 3 together)
         th = p[P_TH0] - phi
         h = p[P_LC] * (math.cos(p[P_TH0]) - math.cos(th)) + p[P_LP] * math.sin(p[P_DELTA])
         r = p[P_LP] * p[P_LP] - h * h
@@ -325,7 +315,7 @@ def _kernels():
             t_fail[c] = tf
             n_rhs[c] = nr
 
-    return {"rhs": rhs, "integrate_one": integrate_one, "integrate_many": integrate_many, "strut_x": strut_x, "strut_f1": strut_f1}
+    return {"rhs": rhs, "integrate_one": integrate_one, "integrate_many": integrate_many, "strut_f1": strut_f1}
 
 
 _COMPILED = None

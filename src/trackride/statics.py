@@ -15,6 +15,7 @@ share one equilibrium.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -48,6 +49,17 @@ class Equilibrium:
     moment_nm: float
     lever: str
     lever_derived: bool
+
+    def as_dict(self) -> dict:
+        """The static state as report keys with units (degrees at this boundary)."""
+        return {
+            "static_arm_angle_deg": math.degrees(self.phi_st_rad),
+            "static_arm_angle_from_vertical_deg": math.degrees(self.rho_l_rad),
+            "static_strut_compression_m": self.x_st_m,
+            "static_gas_pressure_pa": self.pressure_pa,
+            "lever_arm_m": self.lever_arm_m,
+            "lever_arm_derived": self.lever_derived,
+        }
 
 
 def load_moment(phi, station):
