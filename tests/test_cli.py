@@ -87,3 +87,13 @@ def test_ride_limit_command(tmp_path):
     assert "rms-course-4in" in r.output and (tmp_path / "ride_limit_curve.png").exists()
     line = (tmp_path / "ride_limits.csv").read_text().splitlines()[1].split(",")
     assert 5.0 < float(line[2]) < 40.0
+
+
+def test_simulate_multibody_from_the_cli(tmp_path):
+    out = tmp_path / "mb"
+    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "halfround-8in",
+                                  "--speed-kmh", "10", "--duration-s", "2", "--start-m", "45", "--model", "multibody",
+                                  "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["model"] == "multibody" and summary["lever"] == "mechanism" and summary["gravity"] is True
