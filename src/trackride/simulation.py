@@ -224,9 +224,6 @@ def simulate(
 
     n_samples = int(math.floor(duration_s * sample_hz + 1e-9)) + 1
     t_samples = np.arange(n_samples) / sample_hz
-    Z = np.empty((n_samples, 4))
-    Z[0] = y0
-    k = 1
     inputs = {
         "station": station.to_file_mapping(),
         "terrain": profile.name,
@@ -243,10 +240,18 @@ def simulate(
         "sample_hz": sample_hz,
         "method": method,
         "rtol": rtol,
+        "engine": engine,
     }
-    inputs["engine"] = engine
     if engine == "fast":
         return _simulate_fast(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, rtol)
+    return _simulate_scipy(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, method, rtol, atol, max_step)
+
+
+def _simulate_scipy(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, method, rtol, atol, max_step):
+    """The reference engine: a SciPy OdeSolver stepped by hand between terrain knots."""
+    Z = np.empty((t_samples.size, 4))
+    Z[0] = y0
+    k = 1
     n_rhs_calls = 0
     z_now, h = y0, None
     try:
@@ -286,7 +291,7 @@ def simulate(
         partial = _make_result(mdl, t_samples[:k], Z[:k], Y, inputs, "failed", str(exc), n_rhs_calls)
         exc.partial_result = partial
         raise
-    if k < n_samples:  # the last sample sits at the end time within rounding
+    if k < t_samples.size:  # the last sample sits at the end time within rounding
         Z[k:] = z_now
     return _make_result(mdl, t_samples, Z, Y, inputs, "complete", "", n_rhs_calls)
 
