@@ -10,7 +10,7 @@ import trackride as tr
 from trackride import ride
 from trackride.terrain import ISO8608_CLASSES, iso8608
 
-# ISO 2631-1:1997, Table 3 (Wk, principal weighting, z axis) and Table 4 (Wd, x/y axes):
+# ISO 2631-1:1997, Table 3 (principal frequency weightings): Wk (z axis) and Wd (x, y axes),
 # weighting factors x 1000 at the one-third-octave band centres. The standard derives its
 # tables from the Annex A formulas and rounds them to 3 digits: tolerance 1 %.
 BANDS = [0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0, 25.0, 31.5, 40.0, 50.0, 63.0, 80.0]

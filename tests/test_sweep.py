@@ -67,6 +67,7 @@ def test_worker_killed_mid_sweep_every_row_exactly_once(tmp_path):
 
     table = pq.read_table(tmp_path / "sweep.parquet")
     assert table.num_rows == len(cases) and "station.charging_pressure_pa" in table.column_names
+    assert "station.sprung_mass_kg" in table.column_names  # every input, varied or not
     assert "absorbed_power_w" in table.column_names
 
 
@@ -103,8 +104,9 @@ def test_200_run_sweep_from_the_cli_prints_progress(tmp_path):
         "charging_pressure_pa = [9.0e6, 9.5e6, 10.0e6, 10.5e6, 11.0e6, 11.4e6, 12.0e6, 12.5e6, 13.0e6, 14.0e6]\n"
     )
     out = tmp_path / "out"
-    res = CliRunner().invoke(main, ["sweep", str(cfg), "--out", str(out)])
+    res = CliRunner().invoke(main, ["sweep", str(cfg), "--out", str(out), "--figures"])
     assert res.exit_code == 0, res.output
+    assert (out / "sweep.png").exists() and "absorbed_power_w" in res.output
     assert len(_journal_ids(out)) == 200
     assert "sweep:" in res.output and "200/200" in res.output  # tqdm's progress bar
     assert "200 rows (0 failed)" in res.output

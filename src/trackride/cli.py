@@ -251,14 +251,21 @@ def metrics(csv_file, column, time_column, sample_hz, out_dir):
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (resumable).")
 @click.option("--scheduler", default=None, help="Address of a running dask.distributed scheduler (default: a local cluster).")
 @click.option("--workers", type=int, default=2, show_default=True, help="Worker processes of the local cluster.")
-def sweep(config, out_dir, scheduler, workers):
+@click.option("--figures", is_flag=True, help="Also write sweep.png (absorbed power against speed).")
+def sweep(config, out_dir, scheduler, workers, figures):
     """Run a sweep file on Dask; writes sweep.csv and sweep.parquet (rows already done are kept)."""
-    from .sweep import run_sweep
+    from .sweep import expand, load_sweep_config, plot_sweep, run_sweep, table_lines
 
     try:
-        rows = run_sweep(config, out_dir, scheduler=scheduler, n_workers=workers)
+        cases = expand(load_sweep_config(config))
+        rows = run_sweep(cases, out_dir, scheduler=scheduler, n_workers=workers)
     except TrackrideError as exc:
         _fail(exc)
+    varied, station_keys = (cases[0]["varied"], set(cases[0]["station"])) if cases else ([], set())
+    for line in table_lines(rows, varied, station_keys):
+        click.echo(line)
+    if figures:
+        click.echo(f"wrote {plot_sweep(rows, Path(out_dir) / 'sweep.png', varied, station_keys)}")
     failed = sum(1 for r in rows if r["status"] != "complete")
     click.echo(f"{len(rows)} rows ({failed} failed): {Path(out_dir) / 'sweep.csv'}, {Path(out_dir) / 'sweep.parquet'}")
 

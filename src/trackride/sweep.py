@@ -38,7 +38,7 @@ from pathlib import Path
 
 from .errors import ParameterError, SimulationError
 
-__all__ = ["expand", "run_case", "run_sweep", "load_sweep_config", "SWEEP_KEYS"]
+__all__ = ["expand", "run_case", "run_sweep", "load_sweep_config", "SWEEP_KEYS", "table_lines", "plot_sweep"]
 
 #: Keys of the [sweep] table other than ``station`` and its sub-table, with defaults.
 SWEEP_KEYS = {
@@ -107,11 +107,12 @@ def expand(config: dict) -> list[dict]:
         point = dict(zip(names, values))
         table = dict(base_table)
         table.update({k: point[k] for k in station_axes})
-        case = {"station": table, "station_params": {k: point[k] for k in station_axes}}
+        case = {"station": table, "station_params": {k: point[k] for k in station_axes}, "varied": list(station_axes)}
         case.update({k: point[k] for k in axes})
         if case["duration_s"] is None:
             case["duration_s"] = case["distance_m"] / (case["speed_kmh"] / 3.6)
-        key = json.dumps({k: v for k, v in case.items() if k != "station_params"}, sort_keys=True, default=str)
+        case["varied"] += [k for k, v in axes.items() if len(v) > 1]
+        key = json.dumps({k: v for k, v in case.items() if k not in ("station_params", "varied")}, sort_keys=True, default=str)
         case["case_id"] = hashlib.sha1(key.encode()).hexdigest()[:16]
         cases.append(case)
     # validate each distinct station once, before any run
@@ -143,7 +144,7 @@ def run_case(case: dict) -> dict:
     st = _station(json.dumps(case["station"], sort_keys=True))
     row = {"case_id": case["case_id"]}
     row.update({k: case[k] for k in SWEEP_KEYS})
-    row.update({f"station.{k}": v for k, v in case["station_params"].items()})
+    row.update({f"station.{k}": v for k, v in case["station"].items()})  # every input, varied or not
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SeriesRangeWarning)
@@ -262,3 +263,48 @@ def run_sweep(config_or_cases, out_dir, *, scheduler=None, n_workers=2, progress
             cluster.close()
     _write_tables(out, cases, rows)
     return [rows[c["case_id"]] for c in cases]
+
+
+def _column(key, station_keys):
+    return f"station.{key}" if key in station_keys else key
+
+
+def table_lines(rows, varied, station_keys, limit=30):
+    """A plain-text table of the sweep: the varied inputs and the headline results."""
+    cols = [_column(k, station_keys) for k in varied] + ["status", "rms_acceleration_mps2", "peak_acceleration_mps2",
+                                                          "absorbed_power_w", "shock_peak_g"]
+    lines = ["  ".join(f"{c:>14}" for c in cols)]
+    for r in rows[:limit]:
+        cells = []
+        for c in cols:
+            v = r.get(c, "")
+            cells.append(f"{v:>14.5g}" if isinstance(v, float) else f"{str(v)[-14:]:>14}")
+        lines.append("  ".join(cells))
+    if len(rows) > limit:
+        lines.append(f"... {len(rows) - limit} more rows in sweep.csv")
+    return lines
+
+
+def plot_sweep(rows, path, varied, station_keys):
+    """Absorbed power [W] against speed [km/h], one series per combination of the other varied inputs."""
+    from .report import figures
+
+    others = [_column(k, station_keys) for k in varied if k != "speed_kmh"]
+    fig, ax = figures.plt.subplots(figsize=(7, 4.4), constrained_layout=True)
+    groups = {}
+    for r in rows:
+        if r["status"] == "complete" and r["absorbed_power_w"] > 0:
+            groups.setdefault(tuple(r[c] for c in others), []).append((r["speed_kmh"], r["absorbed_power_w"]))
+    for key, pts in groups.items():
+        pts.sort()
+        ax.plot(*zip(*pts), marker="o", ms=3, lw=1, label=", ".join(f"{c}={v:g}" if isinstance(v, float) else f"{v}"
+                                                                  for c, v in zip(others, key)))
+    ax.axhline(6.0, color="k", lw=0.8, ls="--", label="6 W")
+    ax.set_xlabel("speed [km/h]")
+    ax.set_ylabel("absorbed power [W]")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3)
+    if len(groups) <= 12:
+        ax.legend(fontsize=7)
+    figures.save(fig, path)
+    return path
