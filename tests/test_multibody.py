@@ -93,3 +93,15 @@ def test_dead_point_and_solver_failure_are_typed_with_partial_results(station):
                     step_s=2e-2, sample_hz=50.0)
     err = info.value
     assert str(err).startswith("t = ") and err.partial_result is not None and err.partial_result.status == "failed"
+
+
+def test_distributed_arm_option(station, exact_mechanism):
+    lumped = tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=3.0, model="multibody", arm_mass_fraction=0.0)
+    assert rms_difference(lumped["bounce_acceleration_mps2"], exact_mechanism["bounce_acceleration_mps2"]) < 1e-3
+    arm = tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=3.0, model="multibody", arm_mass_fraction=1 / 3)
+    # a third of the wheel mass moved inboard: the response changes, measurably but not grossly
+    assert 1e-3 < rms_difference(arm["bounce_acceleration_mps2"], lumped["bounce_acceleration_mps2"]) < 0.5
+    with pytest.raises(tr.ParameterError, match="arm_mass_fraction = 1.5"):
+        tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="multibody", arm_mass_fraction=1.5)
+    with pytest.raises(tr.ParameterError, match="apply to model = 'multibody' only"):
+        tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="exact", arm_mass_fraction=0.2)

@@ -14,7 +14,7 @@ def test_validate_short_case(tmp_path):
     assert (tmp_path / "validation.md").exists() and (tmp_path / "budget.csv").exists()
     assert list(tmp_path.glob("spectrum_bump.png"))
     assert {r["model"] for r in res["models"]} == {"state-space", "exact", "multibody", "state-space best"}
-    steps = [r for r in res["budget"] if not r["step"].startswith("total")]
+    steps = [r for r in res["budget"] if not r["step"].startswith(("total", "outside"))]
     total = [r for r in res["budget"] if r["step"].startswith("total")][0]
     # one simplification at a time: the steps add up to the whole state-space vs multibody difference
     assert sum(r["rms_change_pct_of_multibody"] for r in steps) == pytest.approx(total["rms_change_pct_of_multibody"], abs=1e-9)
@@ -23,3 +23,5 @@ def test_validate_short_case(tmp_path):
     paper = [r for r in res["pairs"] if r["pair"] == "state-space vs multibody"][0]
     assert best["nrms_difference"] < paper["nrms_difference"]
     assert abs(best["rms_difference_pct"]) < 2.0 and abs(best["peak_difference_pct"]) < 3.0
+    lumping = [r for r in res["budget"] if r["step"].startswith("outside")]
+    assert len(lumping) == 1 and lumping[0]["nrms_difference_between_runs"] > 0

@@ -152,6 +152,7 @@ def simulate(
     initial_state=None,
     step_s=None,
     link_mass_kg=None,
+    arm_mass_fraction=None,
     engine="auto",
 ):
     """Simulate one station over a terrain at constant speed.
@@ -177,7 +178,8 @@ def simulate(
         typical state magnitudes)
     initial_state : Z(0) = [dphi_l/dt, dX/dt, phi_l, X] (SI); default at rest at static
         (state-space and exact models)
-    step_s, link_mass_kg : generalized-alpha step [s] and rod/piston masses [kg] of the
+    step_s, link_mass_kg, arm_mass_fraction : generalized-alpha step [s], rod/piston
+        masses [kg] and the share of m_l in a uniform arm (default 0, lumped) of the
         multibody model (defaults in :mod:`trackride.models.multibody`)
     engine : for the state-space and exact models, "scipy" (the reference: SciPy's
         ``method`` stepped between terrain knots), "fast" (the compiled Dormand-Prince
@@ -200,9 +202,9 @@ def simulate(
     t_knots, y_knots = profile.base_input(speed, duration_s, float(start_m))
     if model == "multibody":
         return _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops,
-                                   lever, gravity, sample_hz, step_s, link_mass_kg, initial_state)
-    if step_s is not None or link_mass_kg is not None:
-        raise ParameterError(f"step_s and link_mass_kg apply to model = 'multibody' only, not {model!r}")
+                                   lever, gravity, sample_hz, step_s, link_mass_kg, initial_state, arm_mass_fraction)
+    if step_s is not None or link_mass_kg is not None or arm_mass_fraction is not None:
+        raise ParameterError(f"step_s, link_mass_kg and arm_mass_fraction apply to model = 'multibody' only, not {model!r}")
     lever = "constant" if lever is None else lever
     gravity = False if gravity is None else gravity
     mdl = build_model(model, station, series_terms=series_terms, contact=contact, stops=stops, lever=lever, gravity=gravity)
@@ -323,7 +325,7 @@ def _simulate_fast(mdl, t_knots, y_knots, t_samples, y0, Y, inputs, rtol):
 
 
 def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops, lever,
-                        gravity, sample_hz, step_s, link_mass_kg, initial_state):
+                        gravity, sample_hz, step_s, link_mass_kg, initial_state, arm_mass_fraction=None):
     from .models.multibody import DEFAULT_LINK_MASS_KG, DEFAULT_STEP_S, MultibodyModel
 
     if lever not in (None, "mechanism"):
@@ -336,7 +338,9 @@ def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_
     link_mass_kg = DEFAULT_LINK_MASS_KG if link_mass_kg is None else link_mass_kg
     if contact not in ("bilateral", "unilateral"):
         raise ParameterError(f"contact = {contact!r}: allowed values are bilateral, unilateral")
-    mdl = MultibodyModel(station, contact=contact, stops=stops, step_s=step_s, link_mass_kg=link_mass_kg)
+    arm_mass_fraction = 0.0 if arm_mass_fraction is None else arm_mass_fraction
+    mdl = MultibodyModel(station, contact=contact, stops=stops, step_s=step_s, link_mass_kg=link_mass_kg,
+                         arm_mass_fraction=arm_mass_fraction)
     ratio = 1.0 / (sample_hz * step_s)
     if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
         raise ParameterError(
@@ -348,6 +352,7 @@ def _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_
         "speed_kmh": speed_kmh, "duration_s": duration_s, "start_m": float(start_m), "model": "multibody",
         "contact": contact, "stops": stops, "lever": "mechanism", "gravity": True, "sample_hz": sample_hz,
         "method": "Exudyn generalized-alpha", "step_s": step_s, "link_mass_kg": link_mass_kg,
+        "arm_mass_fraction": arm_mass_fraction,
     }
 
     def Y(t):

@@ -9,9 +9,10 @@ pivot O; gravity -g in y on every body.
 
 * hull: rigid body of mass M; its x and rotation are held by coordinate constraints
   (a vertical prismatic joint to ground);
-* arm + wheel: rigid body with the wheel mass m_l lumped at the wheel centre (its
-  centre of mass) and no rotational inertia about it (the lumped model's assumption);
-  revolute joint to the hull at O; the wheel centre sits at
+* arm + wheel: rigid body of mass m_l; by default lumped at the wheel centre with no
+  rotational inertia about it (the paper's assumption); with ``arm_mass_fraction`` = a,
+  the share a of m_l is a uniform arm from O to the wheel centre (to measure what the
+  lumping costs); revolute joint to the hull at O; the wheel centre sits at
   (L sin(alpha_l + phi), -L cos(alpha_l + phi));
 * connecting rod: rigid body of length L_p (small mass m_r, inertia m_r L_p^2/12),
   revolute joints at the crank point on the arm and at the piston;
@@ -20,8 +21,9 @@ pivot O; gravity -g in y on every body.
 * strut: a spring-damper connector along the cylinder axis between the piston and a
   point of the hull on the axis, with a user function giving the polytropic gas force
   P(x) A (Eq. 4-5, x measured by the connector's own length) plus the damper c x';
-* track: a vertical coordinate spring-damper between the wheel centre and ground, its
-  user function following Y(t) (bilateral or unilateral, as in the other models);
+* track: a vertical spring (Cartesian connector, vertical force only) between the wheel
+  centre and ground, its user function following Y(t) (bilateral or unilateral, as in
+  the other models);
 * stops: a rotational coordinate spring on the arm, the same elastic law.
 
 Placement of the slider-crank of Eq. (1) in the hull (MODEL_NOTES, "Geometry"): the
@@ -69,6 +71,7 @@ class MultibodyModel:
     station : Station
     contact, stops : as for the other models
     link_mass_kg : mass of the connecting rod and of the piston each [kg]
+    arm_mass_fraction : share of m_l in a uniform arm from O to the wheel (0: lumped)
     step_s : generalized-alpha time step [s]
     spectral_radius : generalized-alpha spectral radius at infinity (numerical damping of
         high frequencies; 1 = none)
@@ -79,12 +82,15 @@ class MultibodyModel:
     gravity = True
 
     def __init__(self, station, *, contact="bilateral", stops=True, link_mass_kg=DEFAULT_LINK_MASS_KG,
-                 step_s=DEFAULT_STEP_S, spectral_radius=0.9, newton_tolerance=1e-10):
+                 step_s=DEFAULT_STEP_S, spectral_radius=0.9, newton_tolerance=1e-10, arm_mass_fraction=0.0):
         if not exudyn_available():
             raise ParameterError("model = 'multibody': needs the exudyn package (pip install 'trackride[multibody]')")
         for key, value in (("link_mass_kg", link_mass_kg), ("step_s", step_s)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
                 raise ParameterError(f"{key} = {value!r}: must be a number > 0")
+        if isinstance(arm_mass_fraction, bool) or not isinstance(arm_mass_fraction, (int, float)) \
+                or not 0.0 <= arm_mass_fraction < 1.0:
+            raise ParameterError(f"arm_mass_fraction = {arm_mass_fraction!r}: allowed 0 <= a < 1")
         if not 0.0 <= spectral_radius <= 1.0:
             raise ParameterError(f"spectral_radius = {spectral_radius!r}: allowed 0 to 1")
         s = station
@@ -94,6 +100,7 @@ class MultibodyModel:
         self.track = track_law(contact, s.track_stiffness_n_per_m)
         self.stop = ElasticStop(s.stop_stiffness)
         self.link_mass = float(link_mass_kg)
+        self.arm_mass_fraction = float(arm_mass_fraction)
         self.step_s = float(step_s)
         self.spectral_radius = float(spectral_radius)
         self.newton_tolerance = float(newton_tolerance)
@@ -140,6 +147,7 @@ class MultibodyModel:
             MarkerNodeCoordinate,
             NodePointGround,
             NodeRigidBody2D,
+            ObjectConnectorCartesianSpringDamper,
             ObjectConnectorCoordinateSpringDamper,
             ObjectConnectorSpringDamper,
             ObjectGround,
@@ -174,18 +182,24 @@ class MultibodyModel:
         n_hull, o_hull = body([0.0, 0.0, 0.0], s.sprung_mass_kg, 1.0)
         for coord in (0, 2):
             mbs.AddObject(CoordinateConstraint(markerNumbers=[m_ground_c, mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_hull, coordinate=coord))]))
-        # arm with the lumped wheel mass at its centre of mass (the wheel centre)
+        # arm: wheel mass at the wheel centre, the share a in a uniform arm; the node sits at the
+        # centre of mass, r_c from O along the arm (r_c = L, no inertia, when lumped)
         arm_angle = self.rho - math.pi / 2.0
-        n_arm, o_arm = body([W[0], W[1], arm_angle], s.unsprung_mass_kg, 0.0)
+        a, m_l = self.arm_mass_fraction, s.unsprung_mass_kg
+        r_c = L * (1.0 - a / 2.0)
+        inertia = (1.0 - a) * m_l * (L - r_c) ** 2 + a * m_l * (L**2 / 12.0 + (L / 2.0 - r_c) ** 2)
+        arm_dir = W / L
+        com = r_c * arm_dir
+        n_arm, o_arm = body([com[0], com[1], arm_angle], m_l, inertia)
         m_hull_o = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_hull, localPosition=[0.0, 0.0, 0.0]))
-        m_arm_o = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_arm, localPosition=[-L, 0.0, 0.0]))
+        m_arm_o = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_arm, localPosition=[-r_c, 0.0, 0.0]))
         mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_hull_o, m_arm_o]))
         # connecting rod from the crank point C (on the arm line) to the piston P
         d = P - C
         rod_angle = math.atan2(d[1], d[0])
         mid = 0.5 * (P + C)
         n_rod, o_rod = body([mid[0], mid[1], rod_angle], m_link, m_link * Lp**2 / 12.0)
-        m_arm_c = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_arm, localPosition=[-L + s.crank_radius_m, 0.0, 0.0]))
+        m_arm_c = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_arm, localPosition=[-r_c + s.crank_radius_m, 0.0, 0.0]))
         m_rod_c = mbs.AddMarker(MarkerBodyRigid(bodyNumber=o_rod, localPosition=[-Lp / 2.0, 0.0, 0.0]))
         mbs.AddObject(ObjectJointRevolute2D(markerNumbers=[m_arm_c, m_rod_c]))
         # piston on the cylinder axis (prismatic joint in the hull), axis = e_a
@@ -215,17 +229,18 @@ class MultibodyModel:
         mbs.AddObject(ObjectConnectorSpringDamper(markerNumbers=[m_head, m_pis_pos], referenceLength=_STRUT_REFERENCE_M,
                                                   springForceUserFunction=strut_force))
         # track: vertical spring at the wheel centre; ground point follows Y(t)
-        m_arm_y = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_arm, coordinate=1))
+        m_wheel = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_arm, localPosition=[L - r_c, 0.0, 0.0]))
+        m_ground_w = mbs.AddMarker(MarkerBodyPosition(bodyNumber=ground, localPosition=[W[0], W[1], 0.0]))
         m_all = s.sprung_mass_kg + s.unsprung_mass_kg + 2 * m_link
         preload = m_all * g / s.track_stiffness_n_per_m
         track = self.track
 
         def track_force(mbs_, t, item, displacement, velocity, stiffness, damping, offset):
-            # displacement = wheel rise from its static reference; compression s = s0 - (rise - Y)
+            # displacement[1] = wheel rise from its static position; compression s = s0 - (rise - Y)
             y = 0.0 if state["static"] else y_of_t(t)
-            return -float(track(preload - (displacement - y)))
+            return [0.0, -float(track(preload - (displacement[1] - y))), 0.0]
 
-        mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_ground_c, m_arm_y], springForceUserFunction=track_force))
+        mbs.AddObject(ObjectConnectorCartesianSpringDamper(markerNumbers=[m_ground_w, m_wheel], springForceUserFunction=track_force))
         # stops on the arm rotation (hull rotation is held at zero)
         if self.stops:
             m_arm_rot = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_arm, coordinate=2))
@@ -236,8 +251,8 @@ class MultibodyModel:
                 return -(float(stop(-phi)) - float(stop(phi - phi_bump)))
 
             mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_ground_c, m_arm_rot], springForceUserFunction=stop_moment))
-        del ground
         nodes = {"hull": n_hull, "arm": n_arm, "piston": n_pis}
+        self._wheel_offset = (L - r_c, arm_angle, W[1] - com[1])
         return sc, mbs, nodes, state, preload, theta_r, e_a
 
     def _settings(self, duration_s, sample_hz):
@@ -343,10 +358,15 @@ class MultibodyModel:
             "bounce_acceleration_mps2": col("hull_a", 1),
             "arm_acceleration_radps2": col("arm_a", 2),
             "strut_compression_m": self.eq.x_st_m + travel @ e_a,
-            "wheel_rise_m": col("arm_q", 1) - q_static[i_arm + 1],
+            "wheel_rise_m": self._wheel_rise(col("arm_q", 1), col("arm_q", 2)) - self._wheel_rise(q_static[i_arm + 1], q_static[i_arm + 2]),
             "preload_m": preload,
         }
         return t_target, Z, extras, failure
+
+    def _wheel_rise(self, q_y, q_rot):
+        """Vertical position of the wheel centre [m] from the arm node's displacement coordinates."""
+        d, angle, _ = self._wheel_offset
+        return q_y + d * np.sin(angle + q_rot)
 
     # ---- signals in the common layout -------------------------------------------------------
 

@@ -18,7 +18,10 @@ mechanism:
     -> multibody, step / 2                       ... back to the default step
     -> multibody (default)
 
-Each row is the change between two runs, so the rows add up exactly to the total.
+Each row is the change between two runs, so the rows add up exactly to the total. Every
+model of the chain lumps the wheel mass at the wheel centre, as the paper does; one more
+row, outside the chain, measures what that costs: the multibody model with a third of m_l
+in a uniform arm from the pivot to the wheel.
 """
 
 from __future__ import annotations
@@ -39,6 +42,8 @@ from .reproduce import CASES, DEFAULT_START_M, DEFAULT_TERRAIN
 
 __all__ = ["Case", "default_cases", "validate", "BEST_STATE_SPACE"]
 
+#: Share of the unsprung mass put in a uniform arm to measure what the paper's lumping costs.
+ARM_MASS_FRACTION = 1.0 / 3.0
 #: The state-space options that bring Eq. (20) to the mechanism without leaving its form.
 BEST_STATE_SPACE = {"lever": "mechanism", "gravity": True}
 
@@ -148,6 +153,13 @@ def _budget(st, case, runs):
     rows.append({"case": case.label, "step": "total: state-space (paper) vs multibody", "from": "state-space (paper)",
                  "to": "multibody (default)", "rms_change_pct_of_multibody": total["rms_difference_pct"],
                  "peak_change_pct_of_multibody": total["peak_difference_pct"], "nrms_difference_between_runs": total["nrms_difference"]})
+    # not in the chain (every model above lumps the wheel mass as the paper does): what lumping costs
+    arm = _run(st, case, "multibody", arm_mass_fraction=ARM_MASS_FRACTION)
+    d = _pair(arm, ref)
+    rows.append({"case": case.label, "step": f"outside the chain: the paper's lumping, vs {ARM_MASS_FRACTION:.2f} of m_l in a uniform arm (multibody)",
+                 "from": "multibody (default)", "to": "multibody, distributed arm",
+                 "rms_change_pct_of_multibody": d["rms_difference_pct"], "peak_change_pct_of_multibody": d["peak_difference_pct"],
+                 "nrms_difference_between_runs": d["nrms_difference"]})
     return rows
 
 
@@ -195,7 +207,7 @@ def _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed):
             "## Error budget: state-space (paper form) vs multibody, one simplification at a time",
             "",
             "Each row switches one simplification off; its change of RMS and peak acceleration is given in % of the "
-            "multibody value, and the rows add up to the total.",
+            "multibody value, and the rows add up to the total. The last row is outside the chain.",
             "",
             "| case | simplification removed | RMS change [%] | peak change [%] | normalised RMS difference between the two runs |",
             "|---|---|---|---|---|",
