@@ -1,7 +1,5 @@
 """The Exudyn multibody model: statics, agreement with the exact mechanism model, step convergence, errors."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -65,6 +63,8 @@ def test_multibody_rejects_options_it_cannot_honour(station):
         tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="multibody", lever="constant")
     with pytest.raises(tr.ParameterError, match="gravity = False"):
         tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="multibody", gravity=False)
+    with pytest.raises(tr.ParameterError, match="do not apply to model = 'multibody'"):
+        tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="multibody", engine="fast")
     with pytest.raises(tr.ParameterError, match="step_s = -1"):
         tr.simulate(station, BUMP, speed_kmh=20.0, duration_s=1.0, model="multibody", step_s=-1.0)
 

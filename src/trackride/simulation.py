@@ -201,6 +201,9 @@ def simulate(
     speed = speed_kmh / 3.6
     t_knots, y_knots = profile.base_input(speed, duration_s, float(start_m))
     if model == "multibody":
+        if engine != "auto" or series_terms != 5 or method != "DOP853" or rtol is not None or atol is not None:
+            raise ParameterError("engine, series_terms, method, rtol and atol do not apply to model = 'multibody' "
+                                 "(its integrator is Exudyn's generalized-alpha; set step_s)")
         return _simulate_multibody(station, profile, t_knots, y_knots, speed_kmh, duration_s, start_m, contact, stops,
                                    lever, gravity, sample_hz, step_s, link_mass_kg, initial_state, arm_mass_fraction)
     if step_s is not None or link_mass_kg is not None or arm_mass_fraction is not None:
