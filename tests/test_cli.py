@@ -17,12 +17,18 @@ def test_help_for_every_command():
         assert r.exit_code == 0 and "Usage" in r.output
 
 
+def _simulate(out, terrain, speed_kmh, duration_s, start_m, model):
+    """`trackride simulate` of the preset, asserting success."""
+    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", terrain,
+                                  "--speed-kmh", str(speed_kmh), "--duration-s", str(duration_s), "--start-m", str(start_m),
+                                  "--model", model, "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    return r
+
+
 def test_simulate_writes_timeseries_and_summary(tmp_path):
     out = tmp_path / "run"
-    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "rms-course-1in",
-                                  "--speed-kmh", "20", "--duration-s", "2", "--start-m", "100", "--model", "exact",
-                                  "--out", str(out)])
-    assert r.exit_code == 0, r.output
+    _simulate(out, "rms-course-1in", 20, 2, 100, "exact")
     with (out / "timeseries.csv").open() as fh:
         rows = list(csv.reader(fh))
     need = ["time_s", "terrain_m", "bounce_m", "bounce_velocity_mps", "bounce_acceleration_mps2", "arm_angle_rad", "arm_rate_radps"]
@@ -69,9 +75,7 @@ def test_reproduce_end_to_end(tmp_path):
 
 def test_metrics_command_on_a_timeseries(tmp_path):
     out = tmp_path / "run"
-    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "rms-course-2in",
-                                  "--speed-kmh", "20", "--duration-s", "5", "--start-m", "100", "--out", str(out)])
-    assert r.exit_code == 0, r.output
+    _simulate(out, "rms-course-2in", 20, 5, 100, "state-space")
     r = CliRunner().invoke(main, ["metrics", str(out / "timeseries.csv"), "--out", str(tmp_path / "m")])
     assert r.exit_code == 0, r.output
     res = json.loads((tmp_path / "m" / "metrics.json").read_text())
@@ -91,9 +95,6 @@ def test_ride_limit_command(tmp_path):
 
 def test_simulate_multibody_from_the_cli(tmp_path):
     out = tmp_path / "mb"
-    r = CliRunner().invoke(main, ["simulate", "--station", "representative-mbt", "--terrain", "halfround-8in",
-                                  "--speed-kmh", "10", "--duration-s", "2", "--start-m", "45", "--model", "multibody",
-                                  "--out", str(out)])
-    assert r.exit_code == 0, r.output
+    _simulate(out, "halfround-8in", 10, 2, 45, "multibody")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["model"] == "multibody" and summary["lever"] == "mechanism" and summary["gravity"] is True

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import signal as _signal
 
-__all__ = ["peak", "rms", "amplitude_spectrum", "welch_psd", "episodes", "rms_difference", "correlation"]
+__all__ = ["peak", "rms", "amplitude_spectrum", "welch_psd", "episodes", "rms_difference", "correlation", "compare"]
 
 
 def peak(x) -> float:
@@ -66,3 +66,13 @@ def rms_difference(a, b) -> float:
 def correlation(a, b) -> float:
     """Pearson correlation coefficient of two time histories."""
     return float(np.corrcoef(np.asarray(a, dtype=float), np.asarray(b, dtype=float))[0, 1])
+
+
+def compare(a, b) -> dict:
+    """Signal a against reference b: normalised RMS difference, correlation, peak and RMS difference [%]."""
+    return {
+        "nrms_difference": rms_difference(a, b),
+        "correlation": correlation(a, b),
+        "peak_difference_pct": 100 * (peak(a) - peak(b)) / peak(b),
+        "rms_difference_pct": 100 * (rms(a) - rms(b)) / rms(b),
+    }

@@ -128,10 +128,21 @@ def weighted(x, sample_hz, weighting="Wk"):
     return iso_weighting(weighting).apply(_check(x, sample_hz), sample_hz)
 
 
+def _rms(aw):
+    return float(np.sqrt(np.mean(aw**2)))
+
+
+def _vdv(aw, sample_hz):
+    return float((np.sum(aw**4) / sample_hz) ** 0.25)
+
+
+def _crest(aw):
+    return float(np.max(np.abs(aw))) / _rms(aw)
+
+
 def weighted_rms(x, sample_hz, weighting="Wk"):
     """a_w [m/s^2]: RMS of the weighted acceleration (ISO 2631-1 Eq. 1)."""
-    aw = weighted(x, sample_hz, weighting)
-    return float(np.sqrt(np.mean(aw**2)))
+    return _rms(weighted(x, sample_hz, weighting))
 
 
 def running_rms(aw, sample_hz, window_s=1.0):
@@ -151,14 +162,12 @@ def mtvv(x, sample_hz, weighting="Wk", window_s=1.0):
 
 def vdv(x, sample_hz, weighting="Wk"):
     """Vibration dose value [m/s^1.75]: (int a_w^4 dt)^(1/4) (ISO 2631-1 Eq. 5)."""
-    aw = weighted(x, sample_hz, weighting)
-    return float((np.sum(aw**4) / sample_hz) ** 0.25)
+    return _vdv(weighted(x, sample_hz, weighting), sample_hz)
 
 
 def crest_factor(x, sample_hz, weighting="Wk"):
     """Crest factor [-]: peak |a_w| / a_w (ISO 2631-1 Sect. 6.2.1)."""
-    aw = weighted(x, sample_hz, weighting)
-    return float(np.max(np.abs(aw)) / np.sqrt(np.mean(aw**2)))
+    return _crest(weighted(x, sample_hz, weighting))
 
 
 def absorbed_power(x, sample_hz):
@@ -177,17 +186,16 @@ def shock_peak_g(x, sample_hz, cutoff_hz=30.0, order=4):
 
 
 def ride_metrics(x, sample_hz):
-    """All ride metrics of one vertical acceleration signal, keys with their units."""
+    """All ride metrics of one vertical acceleration signal, keys with their units (filtered once)."""
     x = _check(x, sample_hz)
     aw = weighted(x, sample_hz, "Wk")
-    rr = running_rms(aw, sample_hz)
     return {
         "peak_acceleration_mps2": float(np.max(np.abs(x))),
-        "rms_acceleration_mps2": float(np.sqrt(np.mean(x**2))),
-        "weighted_rms_wk_mps2": float(np.sqrt(np.mean(aw**2))),
-        "mtvv_wk_mps2": float(np.max(rr)),
-        "vdv_wk_mps175": float((np.sum(aw**4) / sample_hz) ** 0.25),
-        "crest_factor_wk": float(np.max(np.abs(aw)) / np.sqrt(np.mean(aw**2))),
+        "rms_acceleration_mps2": _rms(x),
+        "weighted_rms_wk_mps2": _rms(aw),
+        "mtvv_wk_mps2": float(np.max(running_rms(aw, sample_hz))),
+        "vdv_wk_mps175": _vdv(aw, sample_hz),
+        "crest_factor_wk": _crest(aw),
         "absorbed_power_w": absorbed_power(x, sample_hz),
         "shock_peak_g": shock_peak_g(x, sample_hz),
     }

@@ -39,7 +39,7 @@ from ..gas_spring import gas_pressure
 from ..kinematics import strut_compression, strut_lever, wheel_lever
 from ..statics import LEVER_MODES
 
-__all__ = ["StationModel", "STATE_LABELS", "SERIES_RANGE_RAD"]
+__all__ = ["StationModel", "STATE_LABELS", "SERIES_RANGE_RAD", "signal_layout"]
 
 STATE_LABELS = ("arm_rate_radps", "bounce_velocity_mps", "arm_angle_rad", "bounce_m")
 #: The paper's series are meant for |phi_l| within 30 deg of static (Sect. 4.1).
@@ -200,31 +200,43 @@ class StationModel:
 
         ``dZ`` are the derivatives at the samples when the integrator already has them.
         """
-        u1, u2, phi_l, X = Z[:, 0], Z[:, 1], Z[:, 2], Z[:, 3]
+        u1, phi_l, X = Z[:, 0], Z[:, 2], Z[:, 3]
         if dZ is None:
             dZ = self.derivatives(Z, Y)
         phi = self.phi_st + phi_l
-        x = strut_compression(phi, self.station)
         x_rate = self.strut_rate(phi_l, u1)
-        pressure = gas_pressure(x, self.station)
-        damper = self.damper(x, x_rate)
-        return {
-            "time_s": t,
-            "terrain_m": Y,
-            "bounce_m": X,
-            "bounce_velocity_mps": u2,
-            "bounce_acceleration_mps2": dZ[:, 1],
-            "arm_angle_rad": phi_l,
-            "arm_rate_radps": u1,
-            "arm_acceleration_radps2": dZ[:, 0],
-            "arm_angle_from_rebound_rad": phi,
-            "wheel_rise_m": X + self.wheel_rise(phi_l),
-            "strut_compression_m": x,
-            "strut_velocity_mps": x_rate,
-            "gas_pressure_pa": pressure,
-            "gas_force_n": pressure * self.station.piston_area_m2,
-            "damper_force_n": damper,
-            "strut_force_n": pressure * self.station.piston_area_m2 + damper,
-            "track_force_n": self.track_force(phi_l, X, Y),
-            "stop_moment_nm": self.stop_moment(phi_l),
-        }
+        return signal_layout(
+            self.station, self.damper, t, Y, Z, dZ[:, 1], dZ[:, 0], phi, X + self.wheel_rise(phi_l),
+            strut_compression(phi, self.station), x_rate, self.track_force(phi_l, X, Y), self.stop_moment(phi_l),
+        )
+
+
+def signal_layout(station, damper, t, Y, Z, bounce_acc, arm_acc, phi, wheel_rise, x, x_rate, track_force, stop_moment):
+    """The labelled signals of a run (the columns of timeseries.csv), from what every model provides.
+
+    The gas pressure comes from Eq. (4) at the strut compression ``x`` [m]; the damper force
+    from the ``damper`` law at the strut velocity ``x_rate`` [m/s].
+    """
+    pressure = gas_pressure(x, station)
+    gas = pressure * station.piston_area_m2
+    damping = damper(x, x_rate)
+    return {
+        "time_s": t,
+        "terrain_m": Y,
+        "bounce_m": Z[:, 3],
+        "bounce_velocity_mps": Z[:, 1],
+        "bounce_acceleration_mps2": bounce_acc,
+        "arm_angle_rad": Z[:, 2],
+        "arm_rate_radps": Z[:, 0],
+        "arm_acceleration_radps2": arm_acc,
+        "arm_angle_from_rebound_rad": phi,
+        "wheel_rise_m": wheel_rise,
+        "strut_compression_m": x,
+        "strut_velocity_mps": x_rate,
+        "gas_pressure_pa": pressure,
+        "gas_force_n": gas,
+        "damper_force_n": damping,
+        "strut_force_n": gas + damping,
+        "track_force_n": track_force,
+        "stop_moment_nm": stop_moment,
+    }

@@ -40,10 +40,11 @@ import math
 import numpy as np
 
 from ..errors import GasVolumeExhaustedError, KinematicsError, ParameterError, SolverError
-from ..forces import ElasticStop, track_law
+from ..forces import ElasticStop, LinearDamper, track_law
 from ..gas_spring import gas_pressure
 from ..kinematics import rod_offset, strut_lever
 from ..statics import equilibrium
+from .base import signal_layout
 
 __all__ = ["MultibodyModel", "DEFAULT_STEP_S", "DEFAULT_LINK_MASS_KG", "exudyn_available"]
 
@@ -99,6 +100,7 @@ class MultibodyModel:
         self.stops = stops
         self.track = track_law(contact, s.track_stiffness_n_per_m)
         self.stop = ElasticStop(s.stop_stiffness)
+        self.damper = LinearDamper(s.damping_ns_per_m)
         self.link_mass = float(link_mass_kg)
         self.arm_mass_fraction = float(arm_mass_fraction)
         self.step_s = float(step_s)
@@ -214,7 +216,7 @@ class MultibodyModel:
         head = geo0["P"] + _STRUT_REFERENCE_M * e_a
         m_head = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_hull, localPosition=[head[0], head[1], 0.0]))
         m_pis_pos = mbs.AddMarker(MarkerBodyPosition(bodyNumber=o_pis, localPosition=[0.0, 0.0, 0.0]))
-        c = s.damping_ns_per_m
+        damper = self.damper
         v0 = s.gas_volume_m3
         # the static solver runs its own pseudo-time: hold the ground at Y = 0 while it runs
         state = {"error": None, "static": True, "exception": None}
@@ -224,7 +226,7 @@ class MultibodyModel:
             if v0 - area * x <= 0.0:
                 state["error"] = ("volume", t, x)
                 x = (1.0 - 1e-9) * v0 / area
-            return -(float(gas_pressure(x, s)) * area + c * (-deltaL_t))  # tension positive
+            return -(float(gas_pressure(x, s)) * area + float(damper(x, -deltaL_t)))  # tension positive
 
         mbs.AddObject(ObjectConnectorSpringDamper(markerNumbers=[m_head, m_pis_pos], referenceLength=_STRUT_REFERENCE_M,
                                                   springForceUserFunction=strut_force))
@@ -373,32 +375,12 @@ class MultibodyModel:
     def signals(self, t, Z, Y, extras):
         """Labelled time series in the layout of the other models (from the multibody run's own outputs)."""
         s = self.station
-        u1, u2, phi_l, X = Z.T
+        u1, phi_l = Z[:, 0], Z[:, 2]
         phi = self.static_phi_rad + phi_l
-        x = extras["strut_compression_m"]
-        x_rate = strut_lever(phi, s) * u1
-        pressure = gas_pressure(x, s)
-        damper = s.damping_ns_per_m * x_rate
         rise = extras["wheel_rise_m"]
-        track = self.track(extras["preload_m"] - (rise - Y))
         stop_moment = (self.stop(-phi) - self.stop(phi - s.bump_stop_angle_rad)) if self.stops else 0.0 * phi
-        return {
-            "time_s": t,
-            "terrain_m": Y,
-            "bounce_m": X,
-            "bounce_velocity_mps": u2,
-            "bounce_acceleration_mps2": extras["bounce_acceleration_mps2"],
-            "arm_angle_rad": phi_l,
-            "arm_rate_radps": u1,
-            "arm_acceleration_radps2": extras["arm_acceleration_radps2"],
-            "arm_angle_from_rebound_rad": phi,
-            "wheel_rise_m": rise,
-            "strut_compression_m": x,
-            "strut_velocity_mps": x_rate,
-            "gas_pressure_pa": pressure,
-            "gas_force_n": pressure * s.piston_area_m2,
-            "damper_force_n": damper,
-            "strut_force_n": pressure * s.piston_area_m2 + damper,
-            "track_force_n": track,
-            "stop_moment_nm": stop_moment,
-        }
+        return signal_layout(
+            s, self.damper, t, Y, Z, extras["bounce_acceleration_mps2"], extras["arm_acceleration_radps2"], phi, rise,
+            extras["strut_compression_m"], strut_lever(phi, s) * u1, self.track(extras["preload_m"] - (rise - Y)),
+            stop_moment,
+        )

@@ -23,7 +23,7 @@ from ..station import load_station
 from ..terrain import load_terrain
 from . import figures
 
-__all__ = ["CASES", "PAPER_VALUES", "reproduce", "DEFAULT_TERRAIN", "DEFAULT_START_M"]
+__all__ = ["CASES", "PAPER_VALUES", "reproduce", "DEFAULT_TERRAIN", "DEFAULT_START_M", "write_csv"]
 
 #: (speed [km/h], duration [s]) of Sects. 7.1 and 7.2.
 CASES = ((20.0, 20.0), (30.0, 14.0))
@@ -64,14 +64,15 @@ def reproduce(out_dir, *, station="representative-mbt", terrain=DEFAULT_TERRAIN,
                 "tensile_track_time_fraction": s["tensile_track_time_fraction"], "run_time_s": timings[(speed, m)],
             })
             r.write(out / f"run_{int(speed)}kmh_{m}")
-    _write_table(out, rows)
+    write_csv(out / "table.csv", rows)
     _write_figures(out, st, prof, start_m, runs)
     _write_report(out, st, prof, terrain, start_m, rows, runs, models)
     return rows
 
 
-def _write_table(out, rows):
-    with (out / "table.csv").open("w", newline="") as fh:
+def write_csv(path, rows):
+    """Rows of dicts (one key set) as a CSV file."""
+    with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
@@ -152,14 +153,11 @@ def _write_report(out, st, prof, terrain, start_m, rows, runs, models):
         names = list(res)
         for i, ma in enumerate(names):
             for mb in names[i + 1:]:
-                a = res[ma]["bounce_acceleration_mps2"]
-                b = res[mb]["bounce_acceleration_mps2"]
-                pa, pb = metrics.peak(a), metrics.peak(b)
+                c = metrics.compare(res[ma]["bounce_acceleration_mps2"], res[mb]["bounce_acceleration_mps2"])
                 lines.append(
                     f"- {speed:g} km/h, {ma} vs {mb}: normalised RMS difference of X''(t) "
-                    f"{metrics.rms_difference(a, b):.2e}, correlation {metrics.correlation(a, b):.6f}, "
-                    f"peak differs by {100 * (pa - pb) / pb:+.2f} %, RMS by "
-                    f"{100 * (metrics.rms(a) - metrics.rms(b)) / metrics.rms(b):+.2f} %"
+                    f"{c['nrms_difference']:.2e}, correlation {c['correlation']:.6f}, "
+                    f"peak differs by {c['peak_difference_pct']:+.2f} %, RMS by {c['rms_difference_pct']:+.2f} %"
                 )
     lines += ["", "## Validity of the paper's form on this course", ""]
     for r in rows:

@@ -26,7 +26,6 @@ in a uniform arm from the pivot to the wheel.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from dataclasses import dataclass
@@ -38,7 +37,7 @@ from ..simulation import simulate
 from ..station import load_station
 from ..terrain import half_sine_bump, load_terrain
 from . import figures
-from .reproduce import CASES, DEFAULT_START_M, DEFAULT_TERRAIN
+from .reproduce import CASES, DEFAULT_START_M, DEFAULT_TERRAIN, write_csv
 
 __all__ = ["Case", "default_cases", "validate", "BEST_STATE_SPACE"]
 
@@ -78,13 +77,7 @@ def _run(st, case, model, **options):
 
 
 def _pair(a, b):
-    x, y = a["bounce_acceleration_mps2"], b["bounce_acceleration_mps2"]
-    return {
-        "nrms_difference": metrics.rms_difference(x, y),
-        "correlation": metrics.correlation(x, y),
-        "peak_difference_pct": 100 * (metrics.peak(x) - metrics.peak(y)) / metrics.peak(y),
-        "rms_difference_pct": 100 * (metrics.rms(x) - metrics.rms(y)) / metrics.rms(y),
-    }
+    return metrics.compare(a["bounce_acceleration_mps2"], b["bounce_acceleration_mps2"])
 
 
 def validate(out_dir, *, station="representative-mbt", cases=None):
@@ -119,10 +112,10 @@ def validate(out_dir, *, station="representative-mbt", cases=None):
         if case.budget:
             budget_rows += _budget(st, case, runs)
     elapsed = time.perf_counter() - t_start
-    _write_csv(out / "models.csv", model_rows)
-    _write_csv(out / "pairs.csv", pair_rows)
+    write_csv(out / "models.csv", model_rows)
+    write_csv(out / "pairs.csv", pair_rows)
     if budget_rows:
-        _write_csv(out / "budget.csv", budget_rows)
+        write_csv(out / "budget.csv", budget_rows)
     _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed)
     return {"models": model_rows, "pairs": pair_rows, "budget": budget_rows}
 
@@ -161,13 +154,6 @@ def _budget(st, case, runs):
                  "rms_change_pct_of_multibody": d["rms_difference_pct"], "peak_change_pct_of_multibody": d["peak_difference_pct"],
                  "nrms_difference_between_runs": d["nrms_difference"]})
     return rows
-
-
-def _write_csv(path, rows):
-    with path.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
 
 
 def _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed):
