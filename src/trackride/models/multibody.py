@@ -451,6 +451,7 @@ def run_dynamic(mbs, ss, pre_step):
     """Integrate with generalized-alpha, ``pre_step(mbs, t)`` setting the inputs at each step's end time t;
     returns whether the run completed."""
     import exudyn as exu
+    import exudyn.solver
 
     raised = []
 
@@ -463,6 +464,9 @@ def run_dynamic(mbs, ss, pre_step):
         return True
 
     mbs.SetPreStepUserFunction(guarded)
+    # Python load functions (the vehicle's lever torques) allocate at every residual by design; Exudyn's check for
+    # that prints a performance warning into every run, so its threshold is lifted (it changes nothing in the solve)
+    exudyn.solver.solverCheckMemoryAllocationsThreshold = math.inf
     try:
         ok = bool(mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha))
     except Exception:  # Exudyn raises its own SolverError when Newton fails for good
