@@ -181,13 +181,19 @@ def _vehicle_part(args, prof, run, duration, speed):
         t0 = time.perf_counter()
         tr.simulate(v, prof, model="multibody", contact="unilateral", **short)
         t_vmb = (time.perf_counter() - t0) * duration / 2.0
-        vrows.append(("multibody vehicle (Exudyn; 2 s timed, scaled to 20 s)", t_vmb, float("nan")))
+        vrows.append(("multibody vehicle (Exudyn, notes' geometry; 2 s timed, scaled to 20 s)", t_vmb, float("nan")))
+        t0 = time.perf_counter()
+        tr.simulate(v, prof, model="multibody", contact="unilateral", geometry="physical", **short)
+        t_vmb_physical = (time.perf_counter() - t0) * duration / 2.0
+        vrows.append(("multibody vehicle, physical geometry (its baseline: no Python lever torques)", t_vmb_physical,
+                      float("nan")))
     table(f"2. Vehicle {v.name} ({v.n_stations} stations), exact model (mechanism lever, gravity, unilateral), "
           f"{duration:g} s at {speed:g} km/h; accuracy = worst of CG, driver and pitch acceleration vs rtol 1e-11",
           vrows, t_v, duration)
     print(f"torsion-bar vehicle / strut vehicle: {t_tb / t_v:.2f}x")
     print(f"vehicle simulate() runs at {duration / t_v:.0f}x real time"
-          + (f"; multibody vehicle / lumped: {t_vmb / t_v:.0f}x" if t_vmb else ""))
+          + (f"; multibody vehicle / lumped: {t_vmb / t_v:.0f}x; notes' / physical geometry: "
+             f"{t_vmb / t_vmb_physical:.2f}x" if t_vmb else ""))
 
 
 def _sweep_part(args):

@@ -41,8 +41,9 @@ def rotation(pitch, roll):
 
 
 def test_static_equilibrium_against_independent_balance(station):
-    # 2 x 2, CG 0.3 m behind the wheels' centroid: unequal loads, a static nose-up attitude
-    m = MultibodyVehicle(vehicle(station, (1.6, -1.0)))
+    # 2 x 2, CG 0.3 m behind the wheels' centroid: unequal loads, a static nose-up attitude. The mechanism as built
+    # (physical geometry), held against the balance of its own bodies computed here
+    m = MultibodyVehicle(vehicle(station, (1.6, -1.0)), geometry="physical")
     st = m.static
     s, g = station, station.gravity_mps2
     np.testing.assert_allclose(st.wheel_x_m, m.x_m, atol=1e-9)  # the placement puts each wheel at its x_i
@@ -79,11 +80,13 @@ def test_in_phase_identical_stations_reproduce_the_single_station(station):
 
     Identical stations, M_h = N M, CG at the centroid, one input for all: the hull's bounce is
     the single-station X(t). With the hull's rotations held, the vehicle is the single-station
-    mechanism N times over: measured max |Z - X| = 6e-10 max |X|. With them free, what the
-    multibody vehicle adds is physical and small: every trailing arm swings its wheel (the
-    contact point) rearward by about L cos(rho) phi_l, a nose-down moment the lumped models
-    leave out (and the wheels' horizontal inertia acts below the CG); it pitches
-    the hull by x_max |theta| = 1.1e-3 max |X| here, which feeds back into bounce at
+    mechanism N times over: measured max |Z - X| = 6e-10 max |X|. With them free and the
+    notes' geometry (the default) the check holds as closely (max |Z - X| = 6e-10 max |X|):
+    the hull pitches only at second order (finite rotations: x_max |theta| = 3.3e-6 max |X|). With the physical geometry what the multibody
+    vehicle adds is physical and small: every trailing arm swings its wheel (the contact
+    point) rearward by about L cos(rho) phi_l, a nose-down moment the lumped models leave out
+    (and the wheels' horizontal inertia acts below the CG); it pitches the hull by
+    x_max |theta| = 1.1e-3 max |X| here, which feeds back into bounce at
     max |Z - X| = 1.0e-5 max |X| (acceleration RMS difference 1.2e-6 of its RMS). The bounds
     are ten times what was measured.
     """
@@ -92,15 +95,19 @@ def test_in_phase_identical_stations_reproduce_the_single_station(station):
     t1, Z1, extras, failure1 = single.run(bump, 1.5, 1000.0)
     X, acc = Z1[:, 3], extras["bounce_acceleration_mps2"]
     assert failure1 is None and np.abs(X).max() > 1e-3
-    for cls, bound_x, bound_acc in ((RotationsHeld, 1e-8, 1e-7), (MultibodyVehicle, 1e-4, 1e-5)):
-        m = cls(vehicle(station, xs))
+    pitch = {}
+    for cls, geometry, bound_x, bound_acc in ((RotationsHeld, "notes", 1e-8, 1e-7), (MultibodyVehicle, "notes", 1e-8, 1e-7),
+                                              (MultibodyVehicle, "physical", 1e-4, 1e-5)):
+        m = cls(vehicle(station, xs), geometry=geometry)
         t, out, failure = m.run(lambda tt: np.full(4, bump(tt)), 1.5, 1000.0)
         assert failure is None and t.size == t1.size
         assert np.abs(out["bounce_m"] - X).max() < bound_x * np.abs(X).max()
         assert np.sqrt(np.mean((out["bounce_acceleration_mps2"] - acc) ** 2)) < bound_acc * np.sqrt(np.mean(acc**2))
         np.testing.assert_allclose(m.static.phi_st_rad, single.static_phi_rad, rtol=1e-7)
         assert np.abs(out["roll_rad"]).max() < 1e-12
-    assert 1e-5 * np.abs(X).max() < max(xs) * np.abs(out["pitch_rad"]).max() < 1e-2 * np.abs(X).max()
+        pitch[cls, geometry] = max(xs) * np.abs(out["pitch_rad"]).max()
+    assert pitch[MultibodyVehicle, "notes"] < 3.3e-5 * np.abs(X).max()
+    assert 1e-4 * np.abs(X).max() < pitch[MultibodyVehicle, "physical"] < 1e-2 * np.abs(X).max()
 
 
 def test_left_right_symmetric_input_gives_zero_roll(station):
@@ -181,6 +188,27 @@ def test_unilateral_statics_on_an_uneven_vehicle():
     assert failure is None
     assert np.abs(out["bounce_m"]).max() < 1e-9 and np.abs(out["pitch_rad"]).max() < 1e-9
     np.testing.assert_allclose(out["track_force_n"][-1], bi.static.track_load_n, rtol=1e-7)
+
+
+def test_the_notes_geometry_rests_as_the_lumped_statics_and_the_physical_one_does_not():
+    """The notes' geometry (the default) inclines the ground by the hull's static attitude, so that the hull rests
+    level in space with its arms at their flat-ground angles, as the lumped equations take it. Its attitude relative
+    to the ground, its loads and its arm angles are then the lumped statics'. Measured on this vehicle (hull
+    1.02 deg nose up): 3e-7 deg, 3e-8 of the loads, 2.4e-6 deg; the physical geometry rests at 1.250 deg, its loads
+    0.5 % and its arms 1.4 deg away (the physics the notes leave out)."""
+    v = tr.load_vehicle(DATA / "uneven-3x2.toml")
+    eq = v.equilibrium_for("mechanism")
+    loads = np.array([e.track_load_n for e in eq.stations])
+    phi = np.array([e.phi_st_rad for e in eq.stations])
+    notes, physical = MultibodyVehicle(v, step_s=1e-3), MultibodyVehicle(v, step_s=1e-3, geometry="physical")
+    st = notes.static
+    assert abs(st.hull_pitch_rad) < 1e-9 and abs(st.hull_roll_rad) < 1e-9  # level in space
+    assert math.degrees(abs(st.pitch_rad - eq.pitch_rad)) < 3e-6 and math.degrees(abs(st.roll_rad - eq.roll_rad)) < 3e-6
+    np.testing.assert_allclose(st.track_load_n, loads, rtol=3e-7)
+    assert np.max(np.degrees(np.abs(st.phi_st_rad - phi))) < 2.5e-5
+    p = physical.static
+    assert p.hull_pitch_rad == p.pitch_rad and math.degrees(abs(p.pitch_rad - eq.pitch_rad)) > 0.1
+    assert np.max(np.abs(p.track_load_n / loads - 1.0)) > 1e-3
 
 
 def test_budget_switches_take_the_multibody_vehicle_to_the_lumped_model(tmp_path):

@@ -61,6 +61,11 @@ MODEL_OPTIONS = {
                low=1e-6, high=0.1),
         Option("link_mass_kg", "float", 1e-4, "Multibody model: mass of the connecting rod and of the piston [kg].",
                models=("multibody",), low=1e-8, high=1e3),
+        Option("geometry", "choice", "notes", "Multibody vehicle: the lumped models' conventions (notes: contact "
+               "under the static wheel point, static lever arms, wheels at the CG's height, the hull resting level; "
+               "docs/vehicle.md) or the mechanism as built (physical: contact under the swung wheel, levers turning "
+               "with the hull, pivots at the CG's height, level ground).", choices=("notes", "physical"),
+               models=("multibody",)),
         Option("arm_mass_fraction", "float", 0.0, "Multibody model: share of the wheel mass in a uniform arm "
                "(0 = lumped at the wheel centre, the paper's).", models=("multibody",), low=0.0, high=0.999),
     )

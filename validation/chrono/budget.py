@@ -44,7 +44,7 @@ TRACKRIDE_ITEMS = {
     "trackride: bilateral track contact (no lift-off)": ({}, {}, {"contact": "bilateral"}),
     "trackride: the paper's gravity terms dropped (gravity = false)": ({}, {}, {"gravity": False}),
     "trackride: its multibody model instead (Exudyn: the arms' geometry, finite rotations, the wheels' fore-aft "
-    "swing and inertia)": ({}, {}, {"model": "multibody"}),
+    "swing and inertia)": ({}, {}, {"model": "multibody", "geometry": "physical"}),
     "trackride: track stiffness halved (0.78e6 N/m)": ({"track_stiffness_n_per_m": 0.78e6}, {}, {}),
     "trackride: track stiffness 21x (3.3e7 N/m: Chrono's stiff-contact switch, Y x 100, makes a Hertz contact "
     "100^(2/3) = 21.5x stiffer at a given load)": ({"track_stiffness_n_per_m": 3.3e7}, {}, {}),

@@ -14,48 +14,70 @@ stand-in, I_z = I_x + I_y (the perpendicular-axis value of a flat body); being h
 has no effect on the results.
 
 Stations: station i has its wheel centre, at static, at (x_i, y_i) from the CG in the hull
-frame; its pivot is fixed in the hull, all pivots at one height ``pivot_z_m`` relative to
-the CG (default 0: at CG height). The wheel centre then rests L cos(alpha + phi_st) below
-the CG: about level with it for arms resting near horizontal (the presets), 0.2 m below
-for arms resting 65 deg from the downward vertical. That height, not the pivot's, sets
-the pitch and roll moments of the wheels' fore-aft and lateral inertia forces and the
-lever changes of their loads when the hull turns (the error budget, docs/vehicle.md);
-the vehicle file does not give the CG's height. Pivot placement: the wheel centre sits
-L sin(alpha_l + phi) behind the pivot, so the pivot is at x_i + L sin(alpha_l + phi_st,i)
-with phi_st,i the arm's static rotation *from the whole-vehicle static solve*. That angle
-depends (weakly) on where the pivots are, so the placement is a fixed-point iteration:
-build at a guess (every station carrying M_h / N), solve the statics with Exudyn, move the
-pivots to the solved angles, and repeat until every static wheel centre is within 1e-9 m
-of its x_i (one solve on the MBT preset; steep arms, whose wheels swing fore-aft more per
-degree, contract more slowly: 6-12 solves on the uneven vehicles of tests/data). Each
-station is the single-station mechanism (arm + wheel on a revolute joint, massless rod
-link, piston on a prismatic joint, gas + damper along the cylinder axis, stops, vertical
-track spring whose ground follows the wheel's own input Y_i(t)).
+frame; its pivot is fixed in the hull: with the physical geometry (below) all pivots at
+one height ``pivot_z_m`` above the CG (default 0), with the notes geometry each where its
+static wheel centre is level with the CG (the switches below). Pivots at the CG's height put the wheel centres L
+cos(alpha + phi_st) below it: about level with it for arms resting near horizontal (the
+presets), 0.2 m below for arms resting 65 deg from the downward vertical. That height, not
+the pivot's, sets the pitch and roll moments of the wheels' fore-aft and lateral inertia
+forces and the lever changes of their loads when the hull turns (the error budget,
+docs/vehicle.md); the vehicle file does not give the CG's height. Pivot placement: the
+wheel centre sits L sin(alpha_l + phi) behind the pivot, so the pivot is at x_i + L
+sin(alpha_l + phi_st,i) with phi_st,i the arm's static rotation *from the whole-vehicle
+static solve*. That angle depends (weakly) on where the pivots are, so the placement is a
+fixed-point iteration: build at a guess (the lumped whole-vehicle statics), solve the
+statics with Exudyn, move the pivots to the solved angles (with ``level_hull``, incline
+the ground by the hull's remaining attitude), and repeat until every static wheel centre
+is within 1e-9 m of its x_i and the hull within 1e-9 m of level at its farthest wheel (one
+solve on the MBT preset; steep arms, whose wheels swing fore-aft more per degree, contract
+more slowly with the physical geometry: 6-12 solves on the uneven vehicles of tests/data).
+Each station is the single-station mechanism (arm + wheel on a revolute joint, massless
+rod link, piston on a prismatic joint, gas + damper along the cylinder axis, stops,
+vertical track spring whose ground follows the wheel's own input Y_i(t)).
 
-The track force acts vertically at the wheel centre wherever the arm has swung it (a
-physical contact under the wheel); the lumped models take the hull's lever arms at the
-static x_i. With all arms trailing, a common compression moves every contact point
-rearward by about L cos(rho) phi_l, which the lumped models do not see: a pitch moment
-of about N M g L cos(rho) phi_l even when every wheel gets the same input.
+Geometry. docs/vehicle.md fixes the conventions that the lumped models, this model and
+every check share: the track force under a wheel acts at the wheel's static point, the
+lever arms of the wheel loads on the hull are the static x_i, y_i, the hull's small
+rotations move the wheels only vertically (no term in the wheels' height below the CG,
+which a vehicle file does not give), and the equations are written about the static pose
+in the hull's frame, as if it were level. ``geometry = "notes"`` (the default) builds the
+vehicle to those conventions; for the last, the ground plane is inclined by the hull's
+static pitch and roll (found by the placement below), so that the hull of an uneven
+vehicle rests level in space with its arms at the angles it takes on flat ground, and the
+static attitude reported is the hull's relative to that plane. What it still carries
+beyond the lumped equations is the independent part of the check: rigid bodies with finite
+rotations, the slider-crank strut as a mechanism with its own rod and piston, the arms'
+joints and Exudyn's own mass matrix, statics and integrator. ``geometry = "physical"``
+builds the mechanism as it is: the track force acts vertically at the wheel centre
+wherever the arm has swung it (with all arms trailing, a common compression moves every
+contact point rearward by about L cos(rho) phi_l, a pitch moment of about N M g L cos(rho)
+phi_l even when every wheel gets the same input), the loads' levers about the CG and the
+pivots turn with the hull, the pivots sit at ``pivot_z_m`` above the CG, and the ground is
+level, so an uneven vehicle's hull rests pitched and every arm is turned by that attitude
+against the vertical. The error budget (docs/vehicle.md, "Error budget of the multibody
+vehicle") measures what each of those adds.
 
-Switches for the error budget (docs/vehicle.md, "Error budget of the multibody vehicle"):
+Switches for the error budget, whose defaults the geometry sets (notes: "lumped", True,
+True; physical: "swung", False, False): ``level_hull`` inclines the ground as above;
 ``load_levers`` = "hull" puts the track force and the wheel's weight on the hull at the
 wheel's static point in the hull frame (the arm's swing no longer moves it; an added torque
 on the hull carries the difference), "lumped" at the lumped models' lever arms, the static
 x_i, y_i with small rotations, and on the arm with the lever L sin(alpha + phi) in the hull
-frame (a torque pair between hull and arm); ``wheels_at_cg_height`` puts the pivots (all
-at one height, as the lumped models have them) the mean of L cos(alpha + phi_st,i) above
-the CG, so that the mean static wheel centre is at the CG's height and the wheels'
-fore-aft and lateral inertia make (nearly) no first-order pitch or roll moment (the lumped
-models leave that inertia out of the hull's equations). Neither switch changes the lumped
-models' equations; together they take away the first-order terms the lumped models do not
-carry, but for the spread of the static wheel heights about their mean.
+frame (a torque pair between hull and arm); ``wheels_at_cg_height`` puts each pivot
+L cos(alpha + phi_st,i) above the CG, so that every static wheel centre is at the CG's
+height and the wheels' fore-aft and lateral inertia make no first-order pitch or roll
+moment (the lumped models leave that inertia out of the hull's equations), and raises the
+ground under each wheel by as much as its pivot from the one height all pivots share in
+the lumped models (the mean of those heights), so that the vehicle rests as with that one
+height. No switch changes the lumped models' equations; together they take away every
+first-order term the lumped models do not carry.
 
 Force laws: the track (bilateral) is Exudyn's built-in linear coordinate spring, its
-offset carrying Y_i(t) (set once per step by a pre-step function, the only Python called
-per step); the gas + damper law, the stops and the unilateral track are Exudyn symbolic
-user functions (expression trees evaluated in C++).
-"""
+offset carrying Y_i(t) (set once per step by a pre-step function); the lever torques of
+``load_levers`` "hull" and "lumped" are Python load functions, called at every residual
+(the notes geometry takes 1.3-1.9 times the physical one's time: benchmarks/run.py); the gas + damper law,
+the stops and the unilateral track are Exudyn symbolic user functions (expression trees
+evaluated in C++)."""
 
 from __future__ import annotations
 
@@ -97,6 +119,9 @@ __all__ = ["MultibodyVehicle", "VehicleStatic", "hull_attitude"]
 PLACEMENT_TOLERANCE_M = 1e-9
 #: Where the track force and the wheel's weight act on the hull (module docstring).
 LOAD_LEVERS = ("swung", "hull", "lumped")
+#: The vehicle's geometry (module docstring): the lumped models' conventions, or the mechanism as built. Each gives
+#: the budget switches' defaults ``(load_levers, wheels_at_cg_height, level_hull)``.
+GEOMETRIES = {"notes": ("lumped", True, True), "physical": ("swung", False, False)}
 _PLACEMENT_ITERATIONS = 30
 
 
@@ -106,7 +131,9 @@ class VehicleStatic:
 
     cg_height_m: height of the hull CG above the plane in which the wheel centres sit
     with unloaded tracks [m]; pitch_rad (nose down positive), roll_rad (left up
-    positive); phi_st_rad: each arm's rotation from full rebound [rad]; track_load_n:
+    positive): the hull's attitude relative to the ground plane; hull_pitch_rad,
+    hull_roll_rad: its attitude in space (the ground plane is inclined with ``level_hull``,
+    level otherwise); phi_st_rad: each arm's rotation from full rebound [rad]; track_load_n:
     each track's force on its wheel [N]; wheel_x_m: each static wheel centre's x in the
     hull frame [m] (the placement puts it at x_i); pivot_x_m: each pivot's x in the hull
     frame [m].
@@ -120,6 +147,8 @@ class VehicleStatic:
     wheel_x_m: np.ndarray
     pivot_x_m: np.ndarray
     wheel_z_m: np.ndarray
+    hull_pitch_rad: float = 0.0
+    hull_roll_rad: float = 0.0
 
 
 def hull_attitude(R):
@@ -152,10 +181,18 @@ class MultibodyVehicle:
     link_mass_kg : mass of each piston [kg] (the rods are massless links)
     pivot_z_m : height of every pivot above the hull CG, in the hull frame [m]
     spectral_radius, newton_tolerance : generalized-alpha settings
+    geometry : "notes" (default) or "physical": the lumped models' conventions of
+        docs/vehicle.md (contact under the static wheel point, the static lever arms, the
+        wheels at the CG's height, the hull resting level on a ground inclined by its static
+        attitude), or the mechanism as built (contact under the swung wheel, levers turning
+        with the hull, pivots at ``pivot_z_m``, level ground); module docstring
     load_levers : "swung" (the physical contact), "hull" or "lumped": where the track
-        force and the wheel's weight act on the hull (module docstring; budget switches)
-    wheels_at_cg_height : the pivots placed at the height that puts the mean static wheel
-        centre at the CG's height (replaces ``pivot_z_m``; a budget switch)
+        force and the wheel's weight act on the hull (a budget switch; default from ``geometry``)
+    wheels_at_cg_height : each pivot placed at the height that puts its static wheel centre
+        at the CG's height, the ground under it raised with it (replaces ``pivot_z_m``; a
+        budget switch; default from ``geometry``)
+    level_hull : the ground plane inclined by the hull's static attitude, so that the hull
+        rests level in space (a budget switch; default from ``geometry``)
     """
 
     name = "multibody"
@@ -163,7 +200,8 @@ class MultibodyVehicle:
     hull_held_axes = (1, 1, 0, 0, 0, 1)
 
     def __init__(self, vehicle, *, contact="bilateral", stops=True, step_s=DEFAULT_STEP_S, link_mass_kg=DEFAULT_LINK_MASS_KG,
-                 pivot_z_m=0.0, spectral_radius=0.9, newton_tolerance=1e-10, load_levers="swung", wheels_at_cg_height=False):
+                 pivot_z_m=0.0, spectral_radius=0.9, newton_tolerance=1e-10, geometry="notes", load_levers=None,
+                 wheels_at_cg_height=None, level_hull=None):
         if not exudyn_available():
             raise ParameterError("model = 'multibody': needs the exudyn package (pip install 'trackride[multibody]')")
         check_positive(step_s=step_s, link_mass_kg=link_mass_kg)
@@ -171,11 +209,22 @@ class MultibodyVehicle:
             raise ParameterError(f"contact = {contact!r}: allowed values are bilateral, unilateral")
         if not 0.0 <= spectral_radius <= 1.0:
             raise ParameterError(f"spectral_radius = {spectral_radius!r}: allowed 0 to 1")
+        if geometry not in GEOMETRIES:
+            raise ParameterError(f"geometry = {geometry!r}: allowed values are {', '.join(GEOMETRIES)}")
+        self.geometry = geometry
+        load_levers = GEOMETRIES[geometry][0] if load_levers is None else load_levers
+        wheels_at_cg_height = GEOMETRIES[geometry][1] if wheels_at_cg_height is None else wheels_at_cg_height
+        level_hull = GEOMETRIES[geometry][2] if level_hull is None else level_hull
         if load_levers not in LOAD_LEVERS:
             raise ParameterError(f"load_levers = {load_levers!r}: allowed values are {', '.join(LOAD_LEVERS)}")
         if not isinstance(wheels_at_cg_height, bool):
             raise ParameterError(f"wheels_at_cg_height = {wheels_at_cg_height!r}: allowed True or False")
-        self.load_levers, self.wheels_at_cg_height = load_levers, wheels_at_cg_height
+        if not isinstance(level_hull, bool):
+            raise ParameterError(f"level_hull = {level_hull!r}: allowed True or False")
+        self.load_levers, self.wheels_at_cg_height, self.level_hull = load_levers, wheels_at_cg_height, level_hull
+        #: pitch and roll of the ground plane [rad] (nose down / left up of the hull relative to it when level)
+        self.ground_slope_rad = np.zeros(2)
+        self.track_free_z_m = 0.0  # the ground plane's unloaded-track height under the CG [m] (set by the placement)
         for key in ("hull_mass_kg", "pitch_inertia_kgm2", "roll_inertia_kgm2", "gravity_mps2"):
             check_positive(**{f"vehicle.{key}": getattr(vehicle, key, None)})
         entries = list(getattr(vehicle, "stations", []) or [])
@@ -206,19 +255,35 @@ class MultibodyVehicle:
 
     # ---- build and statics ----------------------------------------------------------------
 
+    def _arm_drop(self, phi):
+        """L cos(alpha + phi) of every station: how far its wheel centre sits below its pivot [m]."""
+        return np.array([s.arm_length_m * math.cos(s.arm_angle_rebound_rad + p) for s, p in zip(self.stations, phi)])
+
     def _pivot_z(self, phi):
-        """Pivot heights above the CG [m], one for all (the lumped models' convention): ``pivot_z_m``, or with the
-        wheels at CG height the mean of L cos(alpha + phi), which puts the mean static wheel centre there."""
+        """Pivot heights above the CG [m]: ``pivot_z_m`` for all, or with the wheels at CG height each pivot
+        L cos(alpha + phi) above it, which puts its static wheel centre there (see :meth:`_ground_z`)."""
         if self.wheels_at_cg_height:
-            return np.full(self.n, np.mean([s.arm_length_m * math.cos(s.arm_angle_rebound_rad + p)
-                                            for s, p in zip(self.stations, phi)]))
+            return self._arm_drop(phi)
         return np.full(self.n, self.pivot_z_m)
+
+    def _ground_z(self, z_free, phi):
+        """Unloaded-track height of the ground under each static wheel [m]: a plane, level or inclined by
+        ``ground_slope_rad`` (rising forward with the pitch, falling to the left with the roll). With the wheels at
+        CG height each station's ground moves with its pivot from the one height all pivots share in the lumped
+        models (the mean of L cos(alpha + phi)), so that the vehicle rests as with that one height: the one-height
+        convention sets an uneven vehicle's static pose, and the lumped equations carry no wheel height."""
+        z = z_free + self.x_m * self.ground_slope_rad[0] - self.y_m * self.ground_slope_rad[1]
+        if self.wheels_at_cg_height:
+            drop = self._arm_drop(phi)
+            z = z + drop - np.mean(drop)
+        return z
 
     def _placements(self, phi, z_free):
         # the wheel centre sits L sin(alpha_l + phi) behind its pivot: the pivot is that far ahead of x_i
         return [StationPlacement(pivot_m=(float(x + s.arm_length_m * math.sin(s.arm_angle_rebound_rad + p)), float(y),
-                                          float(z)), phi_rad=float(p), track_free_z_m=float(z_free))
-                for s, x, y, p, z in zip(self.stations, self.x_m, self.y_m, phi, self._pivot_z(phi))]
+                                          float(z)), phi_rad=float(p), track_free_z_m=float(zg))
+                for s, x, y, p, z, zg in zip(self.stations, self.x_m, self.y_m, phi, self._pivot_z(phi),
+                                             self._ground_z(z_free, phi))]
 
     def _build(self, placements, contact):
         import exudyn as exu
@@ -340,10 +405,12 @@ class MultibodyVehicle:
             local = R_h.T @ (wheel - r_h)
             wheel_x.append(float(local[0]))
             wheel_z.append(float(local[2]))
-        return VehicleStatic(cg_height_m=float(r_h[2] - handles[0].placement.track_free_z_m), pitch_rad=float(pitch),
-                             roll_rad=float(roll), phi_st_rad=np.array(phi), track_load_n=np.array(load),
-                             wheel_x_m=np.array(wheel_x), pivot_x_m=np.array([h.placement.pivot_m[0] for h in handles]),
-                             wheel_z_m=np.array(wheel_z))
+        return VehicleStatic(cg_height_m=float(r_h[2] - self.track_free_z_m),
+                             pitch_rad=float(pitch + self.ground_slope_rad[0]),
+                             roll_rad=float(roll + self.ground_slope_rad[1]), phi_st_rad=np.array(phi),
+                             track_load_n=np.array(load), wheel_x_m=np.array(wheel_x),
+                             pivot_x_m=np.array([h.placement.pivot_m[0] for h in handles]), wheel_z_m=np.array(wheel_z),
+                             hull_pitch_rad=float(pitch), hull_roll_rad=float(roll))
 
     def _place(self):
         """Pivot placement by fixed-point iteration on the whole-vehicle static solve (module docstring).
@@ -355,7 +422,10 @@ class MultibodyVehicle:
         lumped = getattr(self.vehicle, "equilibrium_for", None)
         try:
             if lumped is not None:  # start from the lumped whole-vehicle statics: the resting pose of an uneven vehicle
-                phi = np.array([e.phi_st_rad for e in lumped("mechanism").stations])
+                eq = lumped("mechanism")
+                phi = np.array([e.phi_st_rad for e in eq.stations])
+                if self.level_hull:  # and the ground inclined by its attitude (a start: the placement corrects it)
+                    self.ground_slope_rad = np.array([eq.pitch_rad, eq.roll_rad], dtype=float)
             else:
                 phi = np.array([equilibrium(s.replace(sprung_mass_kg=share), "mechanism").phi_st_rad
                                 for s in self.stations])
@@ -366,16 +436,21 @@ class MultibodyVehicle:
         z_w = np.array([z + plane_to_hull(wheel_position(s, p))[2]
                         for s, p, z in zip(self.stations, phi, self._pivot_z(phi))])
         loads = np.array([(share + s.unsprung_mass_kg + self.link_mass) * g / s.track_stiffness_n_per_m for s in self.stations])
-        z_free = float(np.mean(z_w + loads))
+        z_free = self.track_free_z_m = float(np.mean(z_w + loads))
+        reach = float(np.max(np.hypot(self.x_m, self.y_m)))
         for _ in range(_PLACEMENT_ITERATIONS):
             placements = self._placements(phi, z_free)
             static = self._solve_static(placements)[-1]
             off = np.abs(static.wheel_x_m - self.x_m)
             if self.wheels_at_cg_height:
-                off = np.append(off, abs(np.mean(static.wheel_z_m)))
+                off = np.append(off, np.abs(static.wheel_z_m))
+            if self.level_hull:  # the hull's attitude in space, as the height it gives the farthest wheel
+                off = np.append(off, reach * np.abs([static.hull_pitch_rad, static.hull_roll_rad]))
             if np.max(off) <= PLACEMENT_TOLERANCE_M:
                 return placements, static
             phi = static.phi_st_rad
+            if self.level_hull:  # incline the ground by what the hull still pitches and rolls on it
+                self.ground_slope_rad = self.ground_slope_rad + [static.hull_pitch_rad, static.hull_roll_rad]
         raise ParameterError(
             f"vehicle.stations: pivot placement did not converge in {_PLACEMENT_ITERATIONS} static solves (wheel centres "
             f"{np.max(off):.3g} m from their static places; allowed: {PLACEMENT_TOLERANCE_M:g} m)")
@@ -435,13 +510,13 @@ class MultibodyVehicle:
             if self.stops else np.zeros_like(phi)
         return {
             "time_s": t[:n],
-            "bounce_m": hull["Position"][:, 2] - (static.cg_height_m + self.placements[0].track_free_z_m),
+            "bounce_m": hull["Position"][:, 2] - (static.cg_height_m + self.track_free_z_m),
             "bounce_velocity_mps": hull["Velocity"][:, 2],
             "bounce_acceleration_mps2": hull["Acceleration"][:, 2],
-            "pitch_rad": pitch - static.pitch_rad,
+            "pitch_rad": pitch - static.hull_pitch_rad,
             "pitch_rate_radps": w[:, 1],
             "pitch_acceleration_radps2": a[:, 1],
-            "roll_rad": roll - static.roll_rad,
+            "roll_rad": roll - static.hull_roll_rad,
             "roll_rate_radps": roll_rate,
             "roll_acceleration_radps2": a[:, 0] / cos_p + roll_rate * sin_p * w[:, 1] / cos_p,
             "arm_angle_from_rebound_rad": phi,

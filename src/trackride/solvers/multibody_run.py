@@ -25,6 +25,9 @@ def simulate_multibody(plant, wheels, left, right, speed_kmh, duration_s, start_
 
         return simulate_multibody_vehicle(plant, wheels, left, right, speed_kmh, duration_s, start_m, sample_hz,
                                           options, terrain_stamp, version)
+    if options.get("geometry") not in (None, "notes"):
+        raise ParameterError(f"geometry = {options['geometry']!r}: applies to a vehicle (a single station has no hull "
+                             "rotation or lever arms; allowed: 'notes')", key="geometry", value=options["geometry"])
     contact = options.get("contact") or "bilateral"
     stops = True if options.get("stops") is None else options["stops"]
     step_s = options.get("step_s") or DEFAULT_STEP_S

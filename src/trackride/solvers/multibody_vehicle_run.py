@@ -27,8 +27,9 @@ _SWITCHES = contextvars.ContextVar("multibody_vehicle_switches", default={})
 @contextlib.contextmanager
 def budget_switches(**switches):
     """Runs of the multibody vehicle inside this block use the error budget's switches (keyword arguments of
-    :class:`~trackride.models.multibody_vehicle.MultibodyVehicle`: ``load_levers``, ``wheels_at_cg_height``);
-    the run's inputs record them."""
+    :class:`~trackride.models.multibody_vehicle.MultibodyVehicle`: ``geometry``, ``load_levers``,
+    ``wheels_at_cg_height``, ``level_hull``; a ``geometry`` here overrides the run's option); the run's inputs
+    record them."""
     token = _SWITCHES.set(dict(switches))
     try:
         yield
@@ -54,7 +55,7 @@ class _Static:
 
 def simulate_multibody_vehicle(vehicle, wheels, left, right, speed_kmh, duration_s, start_m, sample_hz, options,
                                terrain_stamp, version):
-    """Run the multibody vehicle (``options``: contact, stops, step_s, link_mass_kg)."""
+    """Run the multibody vehicle (``options``: contact, stops, step_s, link_mass_kg, geometry)."""
     from ..models.multibody import DEFAULT_LINK_MASS_KG, DEFAULT_STEP_S
     from ..models.multibody_vehicle import MultibodyVehicle
     from .inputs import ground_inputs
@@ -71,8 +72,10 @@ def simulate_multibody_vehicle(vehicle, wheels, left, right, speed_kmh, duration
         raise ParameterError(f"step_s = {step_s:g}: the multibody model samples at its steps, so 1/sample_hz = "
                              f"{1 / sample_hz:g} s must be a whole multiple of step_s", key="step_s", value=step_s)
     T, W = ground_inputs(wheels, [p.x_m for p in vehicle.stations], speed_kmh / 3.6, duration_s, start_m)
-    switches = _SWITCHES.get()
-    mdl = MultibodyVehicle(vehicle, contact=contact, stops=stops, step_s=step_s, link_mass_kg=link_mass_kg, **switches)
+    switches = dict(_SWITCHES.get())
+    geometry = switches.pop("geometry", None) or options.get("geometry") or "notes"
+    mdl = MultibodyVehicle(vehicle, contact=contact, stops=stops, step_s=step_s, link_mass_kg=link_mass_kg,
+                           geometry=geometry, **switches)
     labels = [p.label for p in vehicle.stations]
     t, out, failure = mdl.run(lambda tt: np.array([np.interp(tt, T, W[:, i]) for i in range(W.shape[1])]),
                               duration_s, sample_hz)
@@ -108,7 +111,7 @@ def simulate_multibody_vehicle(vehicle, wheels, left, right, speed_kmh, duration
         "terrain_source": left.source, "terrain_sha256": terrain_stamp["sha256"], "speed_kmh": speed_kmh,
         "duration_s": duration_s, "start_m": float(start_m), "model": "multibody", "contact": contact, "stops": stops,
         "lever": "mechanism", "gravity": True, "sample_hz": sample_hz, "method": "Exudyn generalized-alpha",
-        "step_s": step_s, "link_mass_kg": link_mass_kg,
+        "step_s": step_s, "link_mass_kg": link_mass_kg, "geometry": geometry,
     }
     if switches:
         inputs["budget_switches"] = dict(switches)

@@ -183,7 +183,7 @@ def simulate(plant, terrain, *, speed_kmh, duration_s, start_m=0.0, model="state
         with a ``[controller]`` table, or a mapping): :func:`trackride.control.simulate_controlled`
     **options : the model's options (:data:`trackride.options.MODEL_OPTIONS`): series_terms,
         contact, stops, lever, gravity, track_model (lumped); contact, stops, step_s,
-        link_mass_kg, arm_mass_fraction, track_model (multibody)
+        link_mass_kg, arm_mass_fraction, track_model, geometry (multibody; geometry on vehicles)
 
     Returns a :class:`~trackride.solvers.result.Result`.
     """

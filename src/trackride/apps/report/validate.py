@@ -24,10 +24,11 @@ row, outside the chain, measures what that costs: the multibody model with a thi
 in a uniform arm from the pivot to the wheel.
 
 The vehicle's validation (:func:`validate_vehicle`) has its own budget
-(:func:`vehicle_budget`): the same lumped chain, then the multibody vehicle's extra physics
-(the arms' swing, the hull's rotation turning the loaded wheels, the wheels' inertia below
-the CG) switched on one item at a time (docs/vehicle.md, "Error budget of the multibody
-vehicle").
+(:func:`vehicle_budget`): the same lumped chain, the multibody vehicle with the notes'
+geometry (the default), then the physical geometry's extra physics (the static attitude
+turning the arms, the wheels' inertia below the CG, the hull's rotation turning the loaded
+wheels, the arms' swing) switched on one item at a time (docs/vehicle.md, "Error budget of
+the multibody vehicle").
 """
 
 from __future__ import annotations
@@ -273,16 +274,21 @@ _LUMPED_CHAIN = (("state-space (paper)", "state-space", {}, None),
                  ("exact, lever f1", "exact", {"lever": "mechanism"}, "constant lever L_o instead of dx/dphi = f1"),
                  ("exact, lever f1, gravity", "exact", {"lever": "mechanism", "gravity": True}, "dropped gravity terms"))
 #: The multibody chain: (name, switches of MultibodyVehicle, what the step adds), from the lumped model's physics
-#: to the full multibody vehicle (docs/vehicle.md, "Error budget of the multibody vehicle").
+#: (the default, notes geometry) to the mechanism as built (the physical geometry), one item at a time
+#: (docs/vehicle.md, "Error budget of the multibody vehicle").
 MULTIBODY_CHAIN = (
-    ("multibody, lumped levers, wheels at CG height", {"load_levers": "lumped", "wheels_at_cg_height": True},
-     "what remains: the uneven static pose (hull pitched at rest, wheel heights spread about the CG), "
-     "second-order terms (finite rotations), rod/piston masses, integrator"),
-    ("multibody, lumped levers", {"load_levers": "lumped"},
+    ("multibody (notes geometry)", {"geometry": "notes"},
+     "what remains with the notes' conventions (the default multibody vehicle): second-order terms (finite "
+     "rotations, the arms' travel in the hull's turned frame), rod/piston masses, integrator"),
+    ("multibody, hull resting pitched on flat ground", {"geometry": "notes", "level_hull": False},
+     "the static attitude: an uneven vehicle's hull resting pitched and rolled on flat ground turns every arm "
+     "against the vertical (the lumped models take the static pose as level)"),
+    ("multibody, lumped levers, pivots at CG height", {"geometry": "physical", "load_levers": "lumped"},
      "the wheels' fore-aft and lateral inertia about the hull's axes (wheels below the CG)"),
-    ("multibody, hull-frame levers", {"load_levers": "hull"},
+    ("multibody, hull-frame levers", {"geometry": "physical", "load_levers": "hull"},
      "the hull's rotation turning the loaded wheels and arms (the loads' levers about the CG and the pivots)"),
-    ("multibody", {}, "the arms' fore-aft swing moving the contact points (L cos(rho) phi_l)"),
+    ("multibody (physical geometry)", {"geometry": "physical"},
+     "the arms' fore-aft swing moving the contact points (L cos(rho) phi_l)"),
 )
 _BUDGET_SIGNALS = ("bounce", "driver", "pitch")
 
@@ -290,12 +296,13 @@ _BUDGET_SIGNALS = ("bounce", "driver", "pitch")
 def vehicle_budget(v, case):
     """The vehicle's error budget on one case: bilateral track, no stops, one simplification at a time.
 
-    The chain runs from the paper's state-space model through the lumped exact model to the
-    multibody vehicle, switching its extra physics on one item at a time
+    The chain runs from the paper's state-space model through the lumped exact model and the
+    multibody vehicle with the notes' geometry (the default) to the mechanism as built (the
+    physical geometry), switching its extra physics on one item at a time
     (:data:`MULTIBODY_CHAIN`). Each row is the change of the CG's, the driver's and the
-    pitch acceleration's RMS and peak between two runs, in % of the multibody vehicle's, so
-    the rows add up to the totals (the last two rows: from the lumped exact model, and from
-    the paper's). Returns the rows.
+    pitch acceleration's RMS and peak between two runs, in % of the physical multibody
+    vehicle's, so the rows add up to the totals (the last two rows: from the lumped exact
+    model, and from the paper's). Returns the rows.
     """
     from ...solvers.multibody_vehicle_run import budget_switches
 
@@ -319,14 +326,16 @@ def vehicle_budget(v, case):
     for (name_a, a, _), (name_b, b, why) in zip(runs, runs[1:]):
         rows.append(row(why, name_a, name_b, _vehicle_pairs(a, ref), _vehicle_pairs(b, ref)))
     lumped = next(r for n, r, _ in runs if n == _LUMPED_CHAIN[-1][0])
-    rows.append(row("total: lumped exact (lever f1, gravity) vs multibody", _LUMPED_CHAIN[-1][0], "multibody",
-                    _vehicle_pairs(lumped, ref), None))
-    rows.append(row("total: state-space (paper) vs multibody", runs[0][0], "multibody", _vehicle_pairs(runs[0][1], ref), None))
+    last = MULTIBODY_CHAIN[-1][0]
+    rows.append(row("total: lumped exact (lever f1, gravity) vs multibody (physical geometry)", _LUMPED_CHAIN[-1][0],
+                    last, _vehicle_pairs(lumped, ref), None))
+    rows.append(row("total: state-space (paper) vs multibody (physical geometry)", runs[0][0], last,
+                    _vehicle_pairs(runs[0][1], ref), None))
     return rows
 
 
 def budget_text(rows):
-    """The vehicle budget as a Markdown table (RMS and peak changes in % of the multibody vehicle's)."""
+    """The vehicle budget as a Markdown table (RMS and peak changes in % of the physical multibody vehicle's)."""
     lines = ["| case | step (what it adds) | CG rms / peak [%] | driver rms / peak [%] | pitch rms / peak [%] |",
              "|---|---|---|---|---|"]
     for r in rows:
@@ -340,11 +349,12 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
 
     Models (unilateral track, stops): the state-space model in the paper's form, the exact
     model in the paper's form, with the mechanism's lever, with the lever and gravity
-    (the notes' equations), the best state-space option, and the Exudyn vehicle. Pairs
-    compare the CG bounce, driver's-seat, pitch and roll accelerations. The budget
+    (the notes' equations), the best state-space option, and the Exudyn vehicle with the
+    notes' geometry (the reference of the pairs) and with the physical one. Pairs compare
+    the CG bounce, driver's-seat, pitch and roll accelerations. The budget
     (:func:`vehicle_budget`: bilateral track, no stops, so that every step is the
     kinematics and inertia it names) switches one simplification at a time, from the
-    paper's model to the multibody vehicle. Writes ``vehicle_validation.md`` and its
+    paper's model to the physical multibody vehicle. Writes ``vehicle_validation.md`` and its
     CSV/JSON and figures; returns the rows.
     """
     from ...params.vehicle import load_vehicle
@@ -356,7 +366,8 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     model_rows, pair_rows, budget_rows = [], [], []
     shown_runs = {}
     t_start = time.perf_counter()
-    chain = list(_LUMPED_CHAIN) + [("multibody", "multibody", {}, None)]
+    chain = list(_LUMPED_CHAIN) + [("multibody", "multibody", {}, None),
+                                   ("multibody, physical geometry", "multibody", {"geometry": "physical"}, None)]
     for case in cases:
         kw = dict(speed_kmh=case.speed_kmh, duration_s=case.duration_s, start_m=case.start_m, contact="unilateral",
                   terrain_right=case.terrain_right)
@@ -374,7 +385,8 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
                                "liftoff_s": s.get("liftoff_s", float("nan")),
                                "stop_contact_s": s.get("stop_contact_s", float("nan"))})
         ref = runs["multibody"]
-        for a in ("state-space (paper)", "exact (paper form)", "exact, lever f1, gravity", "state-space best"):
+        for a in ("state-space (paper)", "exact (paper form)", "exact, lever f1, gravity", "state-space best",
+                  "multibody, physical geometry"):
             pair_rows.append({"case": case.label, "pair": f"{a} vs multibody", **_vehicle_pairs(runs[a], ref)})
         budget_rows += vehicle_budget(v, case)
         shown = shown_runs[case.label] = {k: runs[k] for k in ("state-space (paper)", "exact, lever f1, gravity",
@@ -387,7 +399,9 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     write_csv(out / "vehicle_budget.csv", budget_rows)
     lines = ["# trackride validation: the vehicle", "",
              f"Vehicle `{v.name}` ({v.n_stations} stations). Unilateral track, stops on. `exact, lever f1, gravity` "
-             "is the lumped model of the vehicle notes' equations; the multibody vehicle is the independent check.", "",
+             "is the lumped model of the vehicle notes' equations; the multibody vehicle (the notes' geometry, the "
+             "default) is the independent check, and the multibody vehicle with the physical geometry measures what "
+             "the notes' conventions leave out.", "",
              "## Accelerations per model", "",
              "| case | model | RMS CG [m/s^2] | peak CG | RMS driver [m/s^2] | peak driver | RMS pitch [rad/s^2] | "
              "RMS roll [rad/s^2] |", "|---|---|---|---|---|---|---|---|"]
@@ -404,8 +418,9 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
                  f"{r[f'{s}_nrms_difference']:.2e}" for s in ("bounce", "driver", "pitch")]
         lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
     lines += ["", "## Error budget: one simplification at a time (bilateral track, no stops)", "",
-              "Each row adds one item of physics, from the paper's model to the multibody vehicle; its change of RMS "
-              "and peak acceleration is in % of the multibody value, and the rows up to the totals add up to them "
+              "Each row adds one item of physics, from the paper's model through the multibody vehicle (notes' "
+              "geometry) to the multibody vehicle with the physical geometry; its change of RMS and peak acceleration "
+              "is in % of the physical multibody value, and the rows up to the totals add up to them "
               "(docs/vehicle.md, \"Error budget of the multibody vehicle\").", "", budget_text(budget_rows)]
     lines += ["", f"Wall time {elapsed:.0f} s.", ""]
     lines += [f"![{p.stem}]({p.name})" for p in sorted(out.glob("vehicle_driver_*.png"))]
