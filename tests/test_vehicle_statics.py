@@ -219,7 +219,7 @@ def test_the_multibody_vehicle_rides_and_rests_as_the_independent_reference():
     """The multibody vehicle (Exudyn; the notes' geometry, its default) on the issue's uneven vehicle against the
     independent implementation of the notes' equations (tests/reference_vehicle.py), unilateral track, stops on:
     issue 15's goal, within 2 % RMS and 3 % peak for the CG, driver and pitch, and the statics within 0.005 deg in
-    attitude and 0.05 % in the loads. Measured: within 0.3 % RMS and 0.45 % peak, 3e-8 deg and 3e-8 of the loads
+    attitude and 0.05 % in the loads. Measured: within 0.15 % RMS and 0.25 % peak, 3e-8 deg and 3e-8 of the loads
     (the physical geometry: up to -3.6 % RMS and -10.7 % peak, in pitch)."""
     pytest.importorskip("exudyn")
     import reference_vehicle as rv
@@ -273,13 +273,13 @@ def _multibody_against_reference(table, duration_s=1.5, stops=True):
 @given(vehicles())
 def test_the_multibody_vehicle_on_generated_uneven_vehicles_agrees_with_the_reference(table):
     """Issue 15's goal for the multibody vehicle on vehicles as users build them (the generator of the statics
-    test): within 2 % RMS and 3 % peak, statics within 0.005 deg and 0.05 %. Unilateral track, stops off: a wheel
-    that reaches its stop overshoots it by a small part of a large travel (0.14 deg after 16.6 deg on one generated
-    vehicle), so the models' second-order differences in the travel become 10-20 % in the stop's moment and up to
-    9 % in a peak; docs/vehicle.md gives the measurement. CI draws 3 vehicles, the same ones every run (each costs
-    about 15 s); ``HYPOTHESIS_PROFILE=dev`` draws 40 at random."""
+    test): within 2 % RMS and 3 % peak, statics within 0.005 deg and 0.05 %. Unilateral track, stops on. Measured
+    on 22 random draws within 0.66 % (RMS and peak); on four vehicles whose soft front arms reach the rebound stop,
+    within 0.2 % (3-9 % in the peaks before the notes' geometry took the wheel's height with the lumped kinematics,
+    docs/vehicle.md). CI draws 3 vehicles, the same ones every run (each costs about 15 s);
+    ``HYPOTHESIS_PROFILE=dev`` draws 40 at random."""
     pytest.importorskip("exudyn")
-    d = _multibody_against_reference(table, stops=False)
+    d = _multibody_against_reference(table)
     if d is None:
         return
     assert d["pitch_deg"] < 0.005 and d["roll_deg"] < 0.005 and d["loads"] < 5e-4, d

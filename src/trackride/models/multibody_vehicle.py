@@ -63,7 +63,11 @@ True; physical: "swung", False, False): ``level_hull`` inclines the ground as ab
 wheel's static point in the hull frame (the arm's swing no longer moves it; an added torque
 on the hull carries the difference), "lumped" at the lumped models' lever arms, the static
 x_i, y_i with small rotations, and on the arm with the lever L sin(alpha + phi) in the hull
-frame (a torque pair between hull and arm); ``wheels_at_cg_height`` puts each pivot
+frame (a torque pair between hull and arm), and takes the track's compression at the lumped
+models' wheel height: the hull point at the wheel's static place, turning with the hull,
+plus the arm's drop relative to the hull since static (a correction force on each wheel
+carries the difference from the spring on the wheel's own height), so that the hull's
+rotation moves a wheel's height by its static x_i, y_i, not by where the arm has swung it; ``wheels_at_cg_height`` puts each pivot
 L cos(alpha + phi_st,i) above the CG, so that every static wheel centre is at the CG's
 height and the wheels' fore-aft and lateral inertia make no first-order pitch or roll
 moment (the lumped models leave that inertia out of the hull's equations), and raises the
@@ -74,7 +78,8 @@ first-order term the lumped models do not carry.
 
 Force laws: the track (bilateral) is Exudyn's built-in linear coordinate spring, its
 offset carrying Y_i(t) (set once per step by a pre-step function); the lever torques of
-``load_levers`` "hull" and "lumped" are Python load functions, called at every residual
+``load_levers`` "hull" and "lumped" and the wheel forces of "lumped" are Python load
+functions, called at every residual
 (the notes geometry takes 1.3-1.9 times the physical one's time: benchmarks/run.py); the gas + damper law,
 the stops and the unilateral track are Exudyn symbolic user functions (expression trees
 evaluated in C++)."""
@@ -299,7 +304,8 @@ class MultibodyVehicle:
 
     def _add_lever_torques(self, mbs, hull, handles, contact):
         """Torques that move the track force and the wheel's weight from the wheel centre to the levers of
-        ``load_levers`` (module docstring). Python load functions, evaluated at every residual of the solvers."""
+        ``load_levers``, and with "lumped" the forces that put the track's compression at the lumped models' wheel
+        height (module docstring). Python load functions, evaluated at every residual of the solvers."""
         import exudyn as exu
 
         pos, rot = exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix
@@ -317,10 +323,19 @@ class MultibodyVehicle:
             r_h = np.asarray(mbs_.GetNodeOutput(hull.node, pos))
             return R, r_h
 
-        def net_force(mbs_, row, r_w):
-            h, k_t, weight = row[0], row[1], row[2]
-            compression = mbs_.GetObjectParameter(h.track, "offset") - (r_w[2] - row[5])
-            return (max(k_t * compression, 0.0) if unilateral else k_t * compression) - weight
+        def track_force(mbs_, row, z_w):
+            compression = mbs_.GetObjectParameter(row[0].track, "offset") - (z_w - row[5])
+            return max(row[1] * compression, 0.0) if unilateral else row[1] * compression
+
+        def lumped_height(R, r_h, r_w, row):
+            # the wheel centre's height with the lumped models' kinematics: the hull point at the wheel's static place
+            # (turning with the hull) plus the arm's drop relative to the hull since static
+            r_o = r_h + R @ row[3]
+            return (r_h + R @ row[4])[2] + (R.T @ (r_w - r_o))[2] - (row[4][2] - row[3][2])
+
+        def net_force(mbs_, row, r_w, R=None, r_h=None):
+            z_w = lumped_height(R, r_h, r_w, row) if lumped else r_w[2]
+            return track_force(mbs_, row, z_w) - row[2]
 
         def arm_torque(R, r_h, r_w, row, f):
             # lumped arm lever L sin(alpha + phi), the wheel's distance behind the pivot in the hull frame, less the
@@ -335,7 +350,7 @@ class MultibodyVehicle:
             total = np.zeros(3)
             for i, row in enumerate(rows):
                 r_w = np.asarray(mbs_.GetNodeOutput(row[0].arm_node, pos))
-                f = net_force(mbs_, row, r_w)
+                f = net_force(mbs_, row, r_w, R, r_h)
                 target = np.array([x_i[i], y_i[i], 0.0]) if lumped else R @ row[4]
                 r = r_w - r_h
                 # a vertical force f at the target point instead of at the wheel: (target - r) x (0, 0, f)
@@ -351,11 +366,21 @@ class MultibodyVehicle:
                 def on_arm(mbs_, t, load, row=row):
                     R, r_h = state(mbs_)
                     r_w = np.asarray(mbs_.GetNodeOutput(row[0].arm_node, pos))
-                    return list(arm_torque(R, r_h, r_w, row, net_force(mbs_, row, r_w)) * R[:, 1])
+                    return list(arm_torque(R, r_h, r_w, row, net_force(mbs_, row, r_w, R, r_h)) * R[:, 1])
+
+                def on_wheel(mbs_, t, load, row=row):
+                    # the track spring acts on the wheel's own height; this force makes its net the track force at
+                    # the lumped models' height (the hull's rotation moves the wheel by its static x_i, y_i)
+                    R, r_h = state(mbs_)
+                    r_w = np.asarray(mbs_.GetNodeOutput(row[0].arm_node, pos))
+                    return [0.0, 0.0, track_force(mbs_, row, lumped_height(R, r_h, r_w, row))
+                            - track_force(mbs_, row, r_w[2])]
 
                 mbs.CreateTorque(itemNumber=row[0].arm_body, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=on_arm,
                                  show=False)
-                keep.append(on_arm)
+                mbs.CreateForce(bodyNumber=row[0].arm_body, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=on_wheel,
+                                show=False)
+                keep.extend([on_arm, on_wheel])
         handles[0].keep.extend(keep)
 
     def _solve_static(self, placements, sensors_too=False, duration_s=0.0, sample_hz=1000.0, contact="bilateral",
@@ -503,6 +528,13 @@ class MultibodyVehicle:
         phi, rate, acc, x, z_w = cols
         z_free = np.array([p.track_free_z_m for p in self.placements])
         k_t = np.array([s.track_stiffness_n_per_m for s in self.stations])
+        if self.load_levers == "lumped":  # the lumped models' wheel height (see _add_lever_torques)
+            R = hull["RotationMatrix"].reshape(n, 3, 3)
+            place = np.column_stack([static.wheel_x_m, self.y_m, static.wheel_z_m])  # hull frame, at static
+            drop = np.array([s.arm_length_m for s in self.stations]) * (
+                np.cos([s.arm_angle_rebound_rad + p for s, p in zip(self.stations, static.phi_st_rad)])
+                - np.cos(np.array([s.arm_angle_rebound_rad for s in self.stations]) + phi))
+            z_w = hull["Position"][:, 2:3] + np.einsum("tj,ij->ti", R[:, 2, :], place) + drop
         compression = z_free + Y - z_w
         rise = z_w - (z_free - static.track_load_n / k_t)  # from the static wheel-centre height
         track = np.column_stack([law(compression[:, i]) for i, law in enumerate(self.tracks)])
