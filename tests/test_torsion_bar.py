@@ -270,7 +270,7 @@ def test_a_vehicle_of_inline_bar_entries_with_the_issue_keys_runs_from_the_cli(t
 def test_the_multibody_bar_vehicle_runs_beside_the_lumped_one():
     """The multibody vehicle builds torsion-bar stations (the bar on each arm's joint, telescopic dampers as
     connectors) and rests where the lumped statics put it. With the notes' geometry (the default) its accelerations
-    agree with the lumped exact model's (measured over 5 s: CG, driver, pitch RMS -0.08 / -0.30 / -0.49 %); with
+    agree with the lumped exact model's (measured over 5 s: CG, driver, pitch RMS +0.04 / +0.04 / +0.00 %); with
     the physical geometry they differ by the physics the lumped vehicle leaves out (docs/vehicle.md, the error
     budget; +0.70 / -2.41 / -2.63 %), a few per cent on these steep arms."""
     pytest.importorskip("exudyn")

@@ -80,7 +80,7 @@ Force laws: the track (bilateral) is Exudyn's built-in linear coordinate spring,
 offset carrying Y_i(t) (set once per step by a pre-step function); the lever torques of
 ``load_levers`` "hull" and "lumped" and the wheel forces of "lumped" are Python load
 functions, called at every residual
-(the notes geometry takes 1.3-1.9 times the physical one's time: benchmarks/run.py); the gas + damper law,
+(the notes geometry takes 1.5-1.9 times the physical one's time on the 14-station preset: benchmarks/run.py); the gas + damper law,
 the stops and the unilateral track are Exudyn symbolic user functions (expression trees
 evaluated in C++)."""
 

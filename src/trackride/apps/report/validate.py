@@ -286,7 +286,8 @@ MULTIBODY_CHAIN = (
     ("multibody, lumped levers, pivots at CG height", {"geometry": "physical", "load_levers": "lumped"},
      "the wheels' fore-aft and lateral inertia about the hull's axes (wheels below the CG)"),
     ("multibody, hull-frame levers", {"geometry": "physical", "load_levers": "hull"},
-     "the hull's rotation turning the loaded wheels and arms (the loads' levers about the CG and the pivots)"),
+     "the hull's rotation turning the loaded wheels and arms (the loads' levers about the CG and the pivots, and "
+     "the wheels' heights by where the arms have swung them)"),
     ("multibody (physical geometry)", {"geometry": "physical"},
      "the arms' fore-aft swing moving the contact points (L cos(rho) phi_l)"),
 )
