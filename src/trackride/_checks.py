@@ -1,15 +1,16 @@
-"""The number checks every input boundary shares (stations, runs, ride limits, sweeps)."""
+"""The checks every input boundary shares: numbers (stations, runs, ride limits, sweeps) and input paths."""
 
 from __future__ import annotations
 
 import math
 import numbers
+from pathlib import Path
 
 import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["is_number", "is_finite_number", "checked_number"]
+__all__ = ["is_number", "is_finite_number", "checked_number", "is_file"]
 
 
 def is_number(value) -> bool:
@@ -34,3 +35,12 @@ def checked_number(name, value, unit, low=0.0, *, strict=True, upper=math.inf) -
         allowed = f"a finite number {rel} {low:g}" if upper == math.inf else f"a number {rel} {low:g} and <= {upper:g}"
         raise ParameterError(f"{name} = {value!r}: must be {allowed} [{unit}]", key=name, value=value)
     return float(value)
+
+
+def is_file(path) -> bool:
+    """Whether ``path`` names an existing file; False (not an error) for a name too long for the filesystem or one
+    with a NUL byte, so that the caller's one-line error about a missing file covers those too."""
+    try:
+        return Path(path).is_file()
+    except (OSError, ValueError):
+        return False

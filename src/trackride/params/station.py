@@ -47,7 +47,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import is_number
+from .._checks import is_file, is_number
 from .base import SHARED_KEYS, StationBase
 from ..errors import ParameterError
 
@@ -465,11 +465,7 @@ def load_station(path_or_preset) -> Station:
         origin = f"preset {text!r}"
     else:
         path = Path(text)
-        try:
-            is_file = path.is_file()
-        except (OSError, ValueError):  # a name too long for the filesystem, or with a NUL byte
-            is_file = False
-        if not is_file:
+        if not is_file(path):
             raise ParameterError(
                 f"station = {text[:200]!r}: no such file, and not a preset (presets: {', '.join(PRESETS)})",
                 key="station", value=path_or_preset,

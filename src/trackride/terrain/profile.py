@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._checks import is_file
 from ..errors import TerrainError
 
 __all__ = [
@@ -235,11 +236,7 @@ def load_terrain(path_or_name) -> Profile:
     if text in _SHIPPED:
         return _shipped(text)
     path = Path(text)
-    try:
-        is_file = path.is_file()
-    except (OSError, ValueError):  # a name too long for the filesystem, or with a NUL byte
-        is_file = False
-    if not is_file:
+    if not is_file(path):
         raise TerrainError(f"terrain = {text[:200]!r}: no such file, and not a shipped profile ({', '.join(_SHIPPED)})",
                            key="terrain", value=path_or_name)
     d, z = _read_csv(_read_text(path), str(path))
