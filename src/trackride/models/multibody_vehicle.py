@@ -16,24 +16,25 @@ has no effect on the results.
 Stations: station i has its wheel centre, at static, at (x_i, y_i) from the CG in the hull
 frame; its pivot is fixed in the hull: with the physical geometry (below) all pivots at
 one height ``pivot_z_m`` above the CG (default 0), with the notes geometry each where its
-static wheel centre is level with the CG (the switches below). Pivots at the CG's height put the wheel centres L
-cos(alpha + phi_st) below it: about level with it for arms resting near horizontal (the
-presets), 0.2 m below for arms resting 65 deg from the downward vertical. That height, not
-the pivot's, sets the pitch and roll moments of the wheels' fore-aft and lateral inertia
-forces and the lever changes of their loads when the hull turns (the error budget,
-docs/vehicle.md); the vehicle file does not give the CG's height. Pivot placement: the
-wheel centre sits L sin(alpha_l + phi) behind the pivot, so the pivot is at x_i + L
-sin(alpha_l + phi_st,i) with phi_st,i the arm's static rotation *from the whole-vehicle
-static solve*. That angle depends (weakly) on where the pivots are, so the placement is a
-fixed-point iteration: build at a guess (the lumped whole-vehicle statics), solve the
-statics with Exudyn, move the pivots to the solved angles (with ``level_hull``, incline
-the ground by the hull's remaining attitude), and repeat until every static wheel centre
-is within 1e-9 m of its x_i and the hull within 1e-9 m of level at its farthest wheel (one
-solve on the MBT preset; steep arms, whose wheels swing fore-aft more per degree, contract
-more slowly with the physical geometry: 6-12 solves on the uneven vehicles of tests/data).
-Each station is the single-station mechanism (arm + wheel on a revolute joint, massless
-rod link, piston on a prismatic joint, gas + damper along the cylinder axis, stops,
-vertical track spring whose ground follows the wheel's own input Y_i(t)).
+static wheel centre is level with the CG (the switches below). Pivots at the CG's height
+put the wheel centres L cos(alpha + phi_st) below it: about level with it for arms resting
+near horizontal (the presets), 0.2 m below for arms resting 65 deg from the downward
+vertical. That height, not the pivot's, sets the pitch and roll moments of the wheels'
+fore-aft and lateral inertia forces and the lever changes of their loads when the hull
+turns (the error budget, docs/vehicle.md); the vehicle file does not give the CG's height.
+Pivot placement: the wheel centre sits L sin(alpha_l + phi) behind the pivot, so the pivot
+is at x_i + L sin(alpha_l + phi_st,i) with phi_st,i the arm's static rotation *from the
+whole-vehicle static solve*. That angle depends (weakly) on where the pivots are, so the
+placement is a fixed-point iteration: build at a guess (the lumped whole-vehicle statics),
+solve the statics with Exudyn, move the pivots to the solved angles (with ``level_hull``,
+incline the ground by the hull's remaining attitude), and repeat until every static wheel
+centre is within 1e-9 m of its x_i and the hull within 1e-9 m of level at its farthest
+wheel (one solve on the MBT preset; steep arms, whose wheels swing fore-aft more per
+degree, contract more slowly with the physical geometry: 6-12 solves on the uneven
+vehicles of tests/data). Each station is the single-station mechanism (arm + wheel on a
+revolute joint, massless rod link, piston on a prismatic joint, gas + damper along the
+cylinder axis, stops, vertical track spring whose ground follows the wheel's own input
+Y_i(t)).
 
 Geometry. docs/vehicle.md fixes the conventions that the lumped models, this model and
 every check share: the track force under a wheel acts at the wheel's static point, the
@@ -60,29 +61,29 @@ vehicle") measures what each of those adds.
 Switches for the error budget, whose defaults the geometry sets (notes: "lumped", True,
 True; physical: "swung", False, False): ``level_hull`` inclines the ground as above;
 ``load_levers`` = "hull" puts the track force and the wheel's weight on the hull at the
-wheel's static point in the hull frame (the arm's swing no longer moves it; an added torque
-on the hull carries the difference), "lumped" at the lumped models' lever arms, the static
-x_i, y_i with small rotations, and on the arm with the lever L sin(alpha + phi) in the hull
-frame (a torque pair between hull and arm), and takes the track's compression at the lumped
-models' wheel height: the hull point at the wheel's static place, turning with the hull,
-plus the arm's drop relative to the hull since static (a correction force on each wheel
-carries the difference from the spring on the wheel's own height), so that the hull's
-rotation moves a wheel's height by its static x_i, y_i, not by where the arm has swung it; ``wheels_at_cg_height`` puts each pivot
-L cos(alpha + phi_st,i) above the CG, so that every static wheel centre is at the CG's
-height and the wheels' fore-aft and lateral inertia make no first-order pitch or roll
-moment (the lumped models leave that inertia out of the hull's equations), and raises the
-ground under each wheel by as much as its pivot from the one height all pivots share in
-the lumped models (the mean of those heights), so that the vehicle rests as with that one
-height. No switch changes the lumped models' equations; together they take away every
-first-order term the lumped models do not carry.
+wheel's static point in the hull frame (the arm's swing no longer moves it; an added
+torque on the hull carries the difference), "lumped" at the lumped models' lever arms, the
+static x_i, y_i with small rotations, and on the arm with the lever L sin(alpha + phi) in
+the hull frame (a torque pair between hull and arm), and takes the track's compression at
+the lumped models' wheel height: the hull point at the wheel's static place, turning with
+the hull, plus the arm's drop relative to the hull since static (a correction force on
+each wheel carries the difference from the spring on the wheel's own height), so that the
+hull's rotation moves a wheel's height by its static x_i, y_i, not by where the arm has
+swung it; ``wheels_at_cg_height`` puts each pivot L cos(alpha + phi_st,i) above the CG, so
+that every static wheel centre is at the CG's height and the wheels' fore-aft and lateral
+inertia make no first-order pitch or roll moment (the lumped models leave that inertia out
+of the hull's equations), and raises the ground under each wheel by as much as its pivot
+from the one height all pivots share in the lumped models (the mean of those heights), so
+that the vehicle rests as with that one height. No switch changes the lumped models'
+equations; together they take away every first-order term the lumped models do not carry.
 
 Force laws: the track (bilateral) is Exudyn's built-in linear coordinate spring, its
 offset carrying Y_i(t) (set once per step by a pre-step function); the lever torques of
 ``load_levers`` "hull" and "lumped" and the wheel forces of "lumped" are Python load
-functions, called at every residual
-(the notes geometry takes 1.5-1.9 times the physical one's time on the 14-station preset: benchmarks/run.py); the gas + damper law,
-the stops and the unilateral track are Exudyn symbolic user functions (expression trees
-evaluated in C++)."""
+functions, called at every residual (the notes geometry takes 1.5-1.9 times the physical
+one's time on the 14-station preset: benchmarks/run.py); the gas + damper law, the stops
+and the unilateral track are Exudyn symbolic user functions (expression trees evaluated in
+C++)."""
 
 from __future__ import annotations
 
@@ -164,6 +165,15 @@ def hull_attitude(R):
     pitch = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
     roll = np.arctan2(R[..., 2, 1], R[..., 2, 2])
     return pitch, roll
+
+
+def lumped_wheel_height(R, r_h, place, rise):
+    """A wheel centre's height [m] with the lumped models' kinematics (the notes' geometry): the hull point at the
+    wheel's static place ``place`` (hull frame, from the CG [m]), carried by the hull's rotation ``R`` and CG
+    position ``r_h`` [m], plus ``rise``, the wheel's rise relative to the hull since static [m] (the arm's own
+    motion). The hull's rotation thus moves the wheel by its static x_i, y_i (a_i . q_h), not by where the arm has
+    swung it. Broadcasts over leading axes."""
+    return r_h[..., 2] + (R[..., 2, :] * place).sum(axis=-1) + rise
 
 
 def _number(value, name):
@@ -328,10 +338,9 @@ class MultibodyVehicle:
             return max(row[1] * compression, 0.0) if unilateral else row[1] * compression
 
         def lumped_height(R, r_h, r_w, row):
-            # the wheel centre's height with the lumped models' kinematics: the hull point at the wheel's static place
-            # (turning with the hull) plus the arm's drop relative to the hull since static
-            r_o = r_h + R @ row[3]
-            return (r_h + R @ row[4])[2] + (R.T @ (r_w - r_o))[2] - (row[4][2] - row[3][2])
+            # the arm's own rise: the wheel's height above its pivot in the hull frame, less that at static
+            rise = (R.T @ (r_w - (r_h + R @ row[3])))[2] - (row[4][2] - row[3][2])
+            return lumped_wheel_height(R, r_h, row[4], rise)
 
         def net_force(mbs_, row, r_w, R=None, r_h=None):
             z_w = lumped_height(R, r_h, r_w, row) if lumped else r_w[2]
@@ -457,7 +466,7 @@ class MultibodyVehicle:
         except EquilibriumError as exc:
             raise ParameterError(f"vehicle.hull_mass_kg = {self.hull_mass_kg:g}: no static equilibrium of the stations "
                                  f"to start the placement from ({exc}); allowed: a load the springs carry") from exc
-        # one flat ground: the wheel-centre height of unloaded tracks, from the guess (mean over stations)
+        # the ground's unloaded-track height under the CG, from the guess (mean over stations)
         z_w = np.array([z + plane_to_hull(wheel_position(s, p))[2]
                         for s, p, z in zip(self.stations, phi, self._pivot_z(phi))])
         loads = np.array([(share + s.unsprung_mass_kg + self.link_mass) * g / s.track_stiffness_n_per_m for s in self.stations])
@@ -529,12 +538,11 @@ class MultibodyVehicle:
         z_free = np.array([p.track_free_z_m for p in self.placements])
         k_t = np.array([s.track_stiffness_n_per_m for s in self.stations])
         if self.load_levers == "lumped":  # the lumped models' wheel height (see _add_lever_torques)
-            R = hull["RotationMatrix"].reshape(n, 3, 3)
             place = np.column_stack([static.wheel_x_m, self.y_m, static.wheel_z_m])  # hull frame, at static
-            drop = np.array([s.arm_length_m for s in self.stations]) * (
-                np.cos([s.arm_angle_rebound_rad + p for s, p in zip(self.stations, static.phi_st_rad)])
-                - np.cos(np.array([s.arm_angle_rebound_rad for s in self.stations]) + phi))
-            z_w = hull["Position"][:, 2:3] + np.einsum("tj,ij->ti", R[:, 2, :], place) + drop
+            L, alpha = (np.array([getattr(s, k) for s in self.stations]) for k in ("arm_length_m", "arm_angle_rebound_rad"))
+            rise = self._arm_drop(static.phi_st_rad) - L * np.cos(alpha + phi)  # L cos(rho_st) - L cos(rho)
+            z_w = lumped_wheel_height(hull["RotationMatrix"].reshape(n, 1, 3, 3), hull["Position"][:, None, :], place,
+                                      rise)
         compression = z_free + Y - z_w
         rise = z_w - (z_free - static.track_load_n / k_t)  # from the static wheel-centre height
         track = np.column_stack([law(compression[:, i]) for i, law in enumerate(self.tracks)])
