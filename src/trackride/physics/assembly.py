@@ -51,7 +51,7 @@ from .laws import stop_moment, track_force
 from .parts import SPRING_GAS, SPRING_TORSION, damper_law_force, pchip_eval, telescopic_geometry, torsion_bar_moment
 from .series import gravity_series_stiffness_k, secant_factor, series_stiffness, track_series_stiffness_k
 
-__all__ = ["rhs", "station_outputs", "N_OUT", "OUT_NAMES", "OK", "FAIL_DEAD_POINT", "FAIL_VOLUME", "FAIL_STEP",
+__all__ = ["rhs", "station_outputs", "track_compression", "track_compression_at", "hull_rise_at", "N_OUT", "OUT_NAMES", "OK", "FAIL_DEAD_POINT", "FAIL_VOLUME", "FAIL_STEP",
            "FAIL_NONFINITE", "N_ROW", "MAX_TERMS", "N_HULL", "work_size", "outputs"]
 
 # ---- station row layout ------------------------------------------------------------------
@@ -194,6 +194,32 @@ def spring_state(row, phi_l):
 
 
 @kernel(inline=True)
+def track_compression(row, phi_l, hull_rise, w):
+    """The track's total compression under the wheel [m]: static compression less the wheel's rise over the
+    ground, ``s = s_0 - (a_i . q_h + X_phi - w)``; the argument of the track law (and, at s = 0, the contact's
+    switching function: lift-off and touch-down)."""
+    return row[R_S0] - (hull_rise + arm_wheel_rise(row, phi_l) - w)
+
+
+@kernel(inline=True)
+def hull_rise_at(row, nh, z, q0):
+    """a_i . q_h [m]: the hull's rise at the station, with the hull's coordinates at ``z[q0:q0 + nh]``."""
+    rise = z[q0]
+    if nh == 3:
+        rise += -row[R_X] * z[q0 + 1] + row[R_Y] * z[q0 + 2]
+    return rise
+
+
+@kernel
+def track_compression_at(z, w, H, S, i):
+    """Station ``i``'s track compression [m] at state ``z`` (the layout of :func:`rhs`) and ground inputs ``w``."""
+    n = S.shape[0]
+    nh = int(H[H_NH])
+    nq = n + nh
+    return track_compression(S[i], z[nq + i], hull_rise_at(S[i], nh, z, nq + n), w[i])
+
+
+@kernel(inline=True)
 def station_forces(row, phi_l, rate, hull_rise, w, u_c, u_f, out):
     """One station's generalized forces; returns a status code.
 
@@ -205,7 +231,7 @@ def station_forces(row, phi_l, rate, hull_rise, w, u_c, u_f, out):
     x, f1, d_spring, status = spring_state(row, phi_l)
     if status != OK:
         return status
-    s_track = row[R_S0] - (hull_rise + arm_wheel_rise(row, phi_l) - w)
+    s_track = track_compression(row, phi_l, hull_rise, w)
     d_f = track_force(int(row[R_TRACK]), s_track, row[R_KT]) - row[R_KT] * row[R_S0]
     _, rate_lever, lever = damper_coordinate(row, phi_l, x, f1)
     strut = damper(row, row[R_C] + u_c, rate_lever * rate) + u_f
@@ -261,9 +287,7 @@ def rhs(z, w, u, H, S, work, out):
     for i in range(n):
         row = S[i]
         _lever_vector(row, nh, work, _W_A)
-        hull_rise = 0.0
-        for j in range(nh):
-            hull_rise += work[_W_A + j] * z[nq + n + j]
+        hull_rise = hull_rise_at(row, nh, z, nq + n)
         st = station_forces(row, z[nq + i], z[i], hull_rise, w[i], u[2 * i], u[2 * i + 1], work[_W_T:_W_T + 4])
         if st != OK:
             return st
@@ -350,7 +374,7 @@ def station_outputs(row, phi_l, rate, hull_rise, w, u_c, u_f, out):
         spring = bar_moment(row, row[R_PHIST] + phi_l)
     damp = damper(row, row[R_C] + u_c, xdot)
     rise = hull_rise + arm_wheel_rise(row, phi_l)
-    s_track = row[R_S0] - (rise - w)
+    s_track = track_compression(row, phi_l, hull_rise, w)
     out[0] = row[R_PHIST] + phi_l
     out[1] = rise
     out[2] = xd
@@ -373,12 +397,8 @@ def outputs(Z, W, U, H, S, out):
     n = S.shape[0]
     nh = int(H[H_NH])
     nq = n + nh
-    a = np.zeros(3)  # the lever vector a_i
     for k in range(Z.shape[0]):
         for i in range(n):
             row = S[i]
-            _lever_vector(row, nh, a, 0)
-            hull_rise = 0.0
-            for j in range(nh):
-                hull_rise += a[j] * Z[k, nq + n + j]
+            hull_rise = hull_rise_at(row, nh, Z[k], nq + n)
             station_outputs(row, Z[k, nq + i], Z[k, i], hull_rise, W[k, i], U[k, 2 * i], U[k, 2 * i + 1], out[k, i])
