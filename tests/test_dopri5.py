@@ -48,7 +48,7 @@ def run(A, T, z0, t, rtol, atol, W=None, U=None, B_w=None, B_u=None, max_steps=1
     info = np.zeros(dopri5.INFO_SIZE)
     status = dopri5.integrate(SYSTEM_LINEAR, H, np.zeros((1, 1)), T, W, U, np.asarray(z0, dtype=float),
                               np.ascontiguousarray(t, dtype=float), float(rtol), np.full(n, float(atol)), H_FIRST,
-                              H_MIN, max_steps, Z, D, info)
+                              H_MIN, max_steps, 1, Z, D, np.zeros((0, 2)), info)
     assert status == info[dopri5.I_STATUS]
     return Z, D, info
 
@@ -295,7 +295,7 @@ def test_integrate_many_equals_integrate():
     info_all = np.zeros((3, dopri5.INFO_SIZE))
     rtol, atol = 1e-8, 1e-10
     dopri5.integrate_many(SYSTEM_LINEAR, H_all, S_all, T_all, W_all, U_all, k_off, z0_all, t_all, s_off, rtol,
-                          np.full(2, atol), H_FIRST, H_MIN, 10**7, Z_all, D_all, info_all)
+                          np.full(2, atol), H_FIRST, H_MIN, 10**7, 1, Z_all, D_all, info_all)
     for i, (A, T, W, U, t, z0) in enumerate(cases):
         Z, D, info = run(A, T, z0, t, rtol, atol, W=W, U=U, B_w=B_W, B_u=B_U)
         sl = slice(s_off[i], s_off[i + 1])

@@ -14,7 +14,8 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Option", "MODEL_OPTIONS", "RUN_OPTIONS", "check_option", "RTOL_RANGE", "CONTACT_MODES", "LEVER_MODES"]
+__all__ = ["Option", "MODEL_OPTIONS", "RUN_OPTIONS", "check_option", "RTOL_RANGE", "CONTACT_MODES", "LEVER_MODES",
+           "CONVERGENCE_WARN"]
 
 #: Allowed relative tolerances of the integrators: looser than 1e-3 the error control no longer
 #: keeps the wheel-hop mode (tested: rtol 0.1 gave false dead-point stops), tighter than 1e-12 it
@@ -79,11 +80,17 @@ RUN_OPTIONS = {
         Option("engine", "choice", "auto", "Integrator of the lumped models: the compiled Dormand-Prince path "
                "(fast), SciPy (the reference), or auto (fast where Numba is installed).",
                choices=("auto", "fast", "scipy"), models=("state-space", "exact")),
-        Option("rtol", "float", None, "Relative tolerance of the integrator (default 1e-6 fast, 1e-9 SciPy; "
+        Option("rtol", "float", None, "Relative tolerance of the integrator (default 1e-7 fast, 1e-9 SciPy; "
                f"allowed {RTOL_RANGE[0]:g} to {RTOL_RANGE[1]:g}).", models=("state-space", "exact"),
                low=RTOL_RANGE[0], high=RTOL_RANGE[1]),
+        Option("check_convergence", "bool", False, "Rerun at a 100 times tighter tolerance (the multibody model at "
+               "half its step) and write each summary figure's relative change into the summary "
+               "(numerical_change); warn where any exceeds 0.5 %."),
     )
 }
+
+#: The relative change of a summary figure under check_convergence above which a run warns.
+CONVERGENCE_WARN = 0.005
 
 
 def _number(name, value):

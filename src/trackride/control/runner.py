@@ -79,6 +79,7 @@ def simulate_controlled(plant, terrain, controller, *, speed_kmh, duration_s, st
     summary has ``controller`` and, for an active controller, ``actuator_energy_j`` (net
     energy the actuators delivered [J]) and ``actuator_peak_power_w`` [W].
     """
+    from ..solvers.counts import RunCounts
     from ..solvers.fast import integrate_model
     from ..solvers.simulate import make_result, prepare
     from .base import Controller, measure
@@ -114,7 +115,7 @@ def simulate_controlled(plant, terrain, controller, *, speed_kmh, duration_s, st
     Z_out, D_out = np.empty((n_out, mdl.n_states)), np.empty((n_out, mdl.n_states))
     z = np.asarray(z0, dtype=float)
     u = np.zeros(n_u)
-    n_rhs, filled, err = 0, 0, None
+    counts, filled, err = RunCounts(), 0, None
     for j in range(bounds.size - 1):
         a, b = bounds[j], bounds[j + 1]
         u = np.asarray(controller.command(a, measure(mdl, z, Wall[k_of[j]], u)), dtype=float)
@@ -130,7 +131,7 @@ def simulate_controlled(plant, terrain, controller, *, speed_kmh, duration_s, st
         ts = np.clip(t_out[first[j]:s_hi], a, b)
         ts = np.append(ts, b) if not (last and ts.size and ts[-1] == b) else ts
         Zp, Dp, got, err, nr = integrate_model(mdl, Tk, Wk, np.tile(u, (Tk.size, 1)), z, ts, rtol)
-        n_rhs += nr
+        counts += nr
         keep = s_hi - first[j]
         if err is not None:
             got = min(got, keep)
@@ -148,7 +149,7 @@ def simulate_controlled(plant, terrain, controller, *, speed_kmh, duration_s, st
         inputs["initial_state"] = z0.tolist()
     status = "complete" if err is None else "failed"
     result = make_result(mdl, t_out[:filled], Z_out[:filled], D_out[:filled], Tall, Wall, U_knots, inputs, status,
-                         "" if err is None else str(err), n_rhs)
+                         "" if err is None else str(err), counts)
     if not np.any(U_knots):  # make_result leaves out all-zero commands; a controlled run always has them
         for p in [f"{s}_" if s else "" for s in mdl.station_labels]:
             for k in ("added_damping_ns_per_m", "actuator_force_n", "actuator_power_w"):

@@ -207,6 +207,35 @@ class LumpedModel:
                          np.asarray(u, dtype=float), self.H, self.S, self._work, out)
         return out, status
 
+    # ---- the kinks of its force laws (trackride.physics.switches) --------------------------------
+
+    def switch_modes(self, z, mode=None):
+        """The modes of the switching functions (the tables' intervals) at state ``z``: a new array, or
+        ``mode`` updated in place; returns (mode, changed)."""
+        from ..physics import switches as sw
+
+        if mode is None:
+            mode = np.full(self.n_stations * sw.N_MODE, -2.0)
+        changed = sw.switch_modes(np.asarray(z, dtype=float), self.H, self.S, mode)
+        return mode, bool(changed)
+
+    def switching_functions(self, z, w, u, mode):
+        """Every switching function at state ``z``, ground inputs ``w`` and commands ``u`` (module
+        :mod:`trackride.physics.switches`: N_SWITCH per station, +1 where a law has no such kink)."""
+        from ..physics import switches as sw
+
+        g = np.empty(self.n_stations * sw.N_SWITCH)
+        sw.switches(np.asarray(z, dtype=float), np.atleast_1d(np.asarray(w, dtype=float)), np.asarray(u, dtype=float),
+                    self.H, self.S, mode, g)
+        return g
+
+    def switch_label(self, k):
+        """What switching function ``k`` marks, and where: e.g. ``'s3: track lift-off/touch-down'``."""
+        from ..physics import switches as sw
+
+        lab = self.station_labels[k // sw.N_SWITCH]
+        return f"{lab + ': ' if lab else ''}{sw.SWITCH_NAMES[k % sw.N_SWITCH]}"
+
     def rhs(self, t, x, w, u=None):
         """dx/dt at one state [SI per second]; raises a typed error outside the mechanism's range."""
         u = self.zero_commands() if u is None else u

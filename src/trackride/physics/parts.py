@@ -23,7 +23,7 @@ import numpy as np
 
 from .._jit import kernel, vectorized
 
-__all__ = ["pchip_slopes", "pchip_eval", "pchip_integral", "torsion_bar_moment", "telescopic_geometry",
+__all__ = ["pchip_slopes", "pchip_eval", "table_interval", "pchip_integral", "torsion_bar_moment", "telescopic_geometry",
            "damper_law_force", "DAMPER_LINEAR", "DAMPER_BILINEAR", "DAMPER_TABLE", "SPRING_GAS", "SPRING_TORSION",
            "SPRING_TORSION_TABLE"]
 
@@ -58,6 +58,25 @@ def pchip_slopes(x, y):
     return d
 
 
+@kernel(inline=True)
+def table_interval(t, xs, n):
+    """The table interval holding ``t``: k with xs[k] <= t < xs[k + 1] among the first ``n`` knots, -1 below
+    the first knot, n - 1 from the last one on (a table's pieces, and the modes of its kinks' switching
+    functions, :mod:`trackride.physics.switches`)."""
+    if t < xs[0]:
+        return -1
+    if t >= xs[n - 1]:
+        return n - 1
+    lo, hi = 0, n - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if xs[mid] <= t:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
 @kernel
 def pchip_eval(t, xs, ys, ds, n):
     """The piecewise-cubic Hermite interpolant of the first ``n`` knots (xs, ys, slopes ds) at ``t``; straight
@@ -66,13 +85,8 @@ def pchip_eval(t, xs, ys, ds, n):
         return ys[0] + ds[0] * (t - xs[0])
     if t >= xs[n - 1]:
         return ys[n - 1] + ds[n - 1] * (t - xs[n - 1])
-    lo, hi = 0, n - 1
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if xs[mid] <= t:
-            lo = mid
-        else:
-            hi = mid
+    lo = table_interval(t, xs, n)
+    hi = lo + 1
     h = xs[hi] - xs[lo]
     s = (t - xs[lo]) / h
     s2, s3 = s * s, s * s * s

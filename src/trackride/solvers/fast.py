@@ -13,6 +13,7 @@ from .._jit import HAVE_NUMBA
 from ..errors import ParameterError
 from ..physics import assembly as asm
 from . import dopri5
+from .counts import RunCounts
 from .systems import SYSTEM_LUMPED
 
 __all__ = ["integrate_model", "integrate_batch", "H_FIRST", "max_steps_for"]
@@ -36,17 +37,32 @@ def _require():
                              key="engine", value="fast")
 
 
-def integrate_model(model, T, W, U, z0, t_samples, rtol):
-    """Run one model; returns (Z, D, n_filled, error or None, rhs count), Z and D (n_samples, n_states)."""
+def _counts(info, log=None):
+    n_ev = int(info[dopri5.I_NEVENTS])
+    return RunCounts(rhs_evaluations=int(info[dopri5.I_NRHS]), steps=int(info[dopri5.I_NSTEPS]),
+                     rejected_steps=int(info[dopri5.I_NREJECT]), events_located=n_ev,
+                     event_cuts=int(info[dopri5.I_NCUT]), grazes=int(info[dopri5.I_NGRAZE]),
+                     events=np.zeros((0, 2)) if log is None else log[:min(n_ev, log.shape[0])].copy())
+
+
+def integrate_model(model, T, W, U, z0, t_samples, rtol, *, events=True, event_log=0):
+    """Run one model; returns (Z, D, n_filled, error or None, :class:`~.counts.RunCounts`), Z and D
+    (n_samples, n_states).
+
+    ``events`` locates the kinks of the force laws (:mod:`trackride.physics.switches`) and ends a step on
+    each; ``event_log`` keeps the first that many events' times and indices in the counts.
+    """
     _require()
     n = model.n_states
     Z = np.empty((t_samples.size, n))  # rows past the filled ones are dropped, never read
     D = np.empty((t_samples.size, n))
     info = np.zeros(dopri5.INFO_SIZE)
+    log = np.zeros((int(event_log), 2))
     dopri5.integrate(SYSTEM_LUMPED, model.H, model.S, np.ascontiguousarray(T), np.ascontiguousarray(W),
                      np.ascontiguousarray(U), np.asarray(z0, dtype=float), t_samples, float(rtol),
-                     rtol * model.state_scale, H_FIRST, _h_min(T), max_steps_for(T[-1]), Z, D, info)
-    return Z, D, int(info[dopri5.I_FILLED]), _error(model, info, Z), int(info[dopri5.I_NRHS])
+                     rtol * model.state_scale, H_FIRST, _h_min(T), max_steps_for(T[-1]), 1 if events else 0, Z, D, log,
+                     info)
+    return Z, D, int(info[dopri5.I_FILLED]), _error(model, info, Z), _counts(info, log)
 
 
 def _error(model, info, Z):
@@ -58,11 +74,11 @@ def _error(model, info, Z):
     return model.failure(status, float(info[dopri5.I_TFAIL]), z)
 
 
-def integrate_batch(models, knots, z0s, t_samples, rtol):
+def integrate_batch(models, knots, z0s, t_samples, rtol, *, events=True):
     """Run many models of one shape in parallel.
 
     ``knots`` is a list of (T, W, U) per model, ``t_samples`` a list of sample-time arrays.
-    Returns one (Z, D, n_filled, error or None, rhs count) per model.
+    Returns one (Z, D, n_filled, error or None, :class:`~.counts.RunCounts`) per model.
     """
     _require()
     if not models:
@@ -90,10 +106,10 @@ def integrate_batch(models, knots, z0s, t_samples, rtol):
     t_end = max(float(k[0][-1]) for k in knots)
     dopri5.integrate_many(SYSTEM_LUMPED, H_all, S_all, T_all, W_all, U_all, k_off, z0_all, t_all, s_off, float(rtol),
                           rtol * models[0].state_scale, H_FIRST, 1e-14 * max(1.0, t_end), max_steps_for(t_end),
-                          Z_all, D_all, info_all)
+                          1 if events else 0, Z_all, D_all, info_all)
     out = []
     for i, m in enumerate(models):
         sl = slice(s_off[i], s_off[i + 1])
         Z, D = Z_all[sl], D_all[sl]
-        out.append((Z, D, int(info_all[i, dopri5.I_FILLED]), _error(m, info_all[i], Z), int(info_all[i, dopri5.I_NRHS])))
+        out.append((Z, D, int(info_all[i, dopri5.I_FILLED]), _error(m, info_all[i], Z), _counts(info_all[i])))
     return out

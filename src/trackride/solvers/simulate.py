@@ -24,13 +24,17 @@ from ..options import MODEL_OPTIONS, RUN_OPTIONS, check_option
 from .result import Result
 from .summary import summarize
 
-__all__ = ["simulate", "simulate_ground", "SeriesRangeWarning", "UnderResolvedWarning", "load_plant", "DEFAULT_RTOL", "FAST_RTOL",
-           "min_sample_hz", "rerun"]
+__all__ = ["simulate", "simulate_ground", "SeriesRangeWarning", "UnderResolvedWarning", "ConvergenceWarning", "load_plant",
+           "DEFAULT_RTOL", "FAST_RTOL", "min_sample_hz", "rerun", "numerical_change", "tighter", "attach_numerical_change"]
 
-#: Default relative tolerances of the SciPy and the compiled engine; the convergence tests
-#: show both far below model differences (< 1e-5 of the RMS acceleration).
+#: Default relative tolerances of the SciPy and the compiled engine. The compiled engine's was 1e-6
+#: until event location (issue 24); runs whose lightly damped wheels hop are sensitive to every
+#: local error (benchmarks/convergence.py: a symmetric 5 x 2 torsion-bar vehicle with two undamped
+#: axles moved by up to 1.7 % RMS and 14 % peak at 1e-6 with events, by at most 0.2 % RMS and 1 %
+#: peak at 1e-7 where the stops act), and 1e-7 costs 1.3 x the work of 1e-6 on a smooth run
+#: (knot-to-knot stepping bounds the step more often than the tolerance does).
 DEFAULT_RTOL = 1e-9
-FAST_RTOL = 1e-6
+FAST_RTOL = 1e-7
 #: The lowest sample rate, as a multiple of the model's highest linear mode: below 2.5 x the
 #: mode is aliased (Nyquist with margin); below 20 x its peaks are under-resolved by up to
 #: 1 - cos(pi / 20) = 1.2 % and a warning says so.
@@ -44,6 +48,10 @@ class SeriesRangeWarning(UserWarning):
 
 class UnderResolvedWarning(UserWarning):
     """The sample rate resolves the model's highest mode only coarsely: peaks may be low."""
+
+
+class ConvergenceWarning(UserWarning):
+    """A summary figure changed by more than 0.5 % when the run was repeated at a 100 times tighter tolerance."""
 
 
 def _warn(message, category):
@@ -157,7 +165,7 @@ def _check_sample_rate(model, sample_hz):
 
 def simulate(plant, terrain, *, speed_kmh, duration_s, start_m=0.0, model="state-space", terrain_right=None,
              sample_hz=1000.0, engine="auto", method="DOP853", rtol=None, atol=None, max_step=None, initial_state=None,
-             controller=None, **options):
+             controller=None, check_convergence=False, **options):
     """Simulate a station or a vehicle over a terrain at constant speed.
 
     Parameters
@@ -175,28 +183,106 @@ def simulate(plant, terrain, *, speed_kmh, duration_s, start_m=0.0, model="state
     engine : "fast" (compiled Dormand-Prince), "scipy" (the reference: ``method`` stepped
         between knots) or "auto" (fast where Numba is installed)
     method, rtol, atol, max_step : the SciPy integrator and its tolerances (``rtol``
-        defaults to 1e-9 for SciPy, 1e-6 for the fast engine, allowed 1e-12 to 1e-3;
+        defaults to 1e-9 for SciPy, 1e-7 for the fast engine, allowed 1e-12 to 1e-3;
         ``atol`` to ``rtol`` times typical state magnitudes)
     initial_state : x(0) in the model's state order (SI); default at rest at static (lumped models)
     controller : a semi-active or active controller in the loop (a
         :class:`~trackride.control.Controller`, a name such as "skyhook" or "lqr", a TOML file
         with a ``[controller]`` table, or a mapping): :func:`trackride.control.simulate_controlled`
+    check_convergence : also run the case at a 100 times tighter ``rtol`` (the multibody model
+        at half its ``step_s``) and write each summary figure's relative change into
+        ``summary["numerical_change"]`` (its largest in ``numerical_change_max``); a
+        :class:`ConvergenceWarning` names the figures that change by more than 0.5 %
     **options : the model's options (:data:`trackride.options.MODEL_OPTIONS`): series_terms,
         contact, stops, lever, gravity, track_model (lumped); contact, stops, step_s,
         link_mass_kg, arm_mass_fraction, track_model, geometry (multibody; geometry on vehicles)
 
     Returns a :class:`~trackride.solvers.result.Result`.
     """
+    check_convergence = check_option(RUN_OPTIONS["check_convergence"], False if check_convergence is None
+                                     else check_convergence)
+    args = dict(speed_kmh=speed_kmh, duration_s=duration_s, start_m=start_m, model=model, terrain_right=terrain_right,
+                sample_hz=sample_hz, engine=engine, method=method, rtol=rtol, atol=atol, max_step=max_step,
+                initial_state=initial_state, controller=controller, **options)
+    result = _simulate_once(plant, terrain, **args)
+    if check_convergence:
+        tight = simulate(plant, terrain, **{**args, **tighter(result)})
+        attach_numerical_change(result, tight)
+    return result
+
+
+def tighter(result) -> dict:
+    """The arguments that repeat ``result``'s run at a 100 times tighter tolerance: ``rtol`` / 100 (at least the
+    allowed 1e-12), or, for the multibody model, half its ``step_s``."""
+    from ..options import RTOL_RANGE
+
+    inp = result.inputs
+    if inp.get("model") == "multibody" or "rtol" not in inp:
+        return {"step_s": 0.5 * inp["step_s"]}
+    return {"rtol": max(RTOL_RANGE[0], inp["rtol"] / 100.0)}
+
+
+def _figures(summary, prefix=""):
+    """The summary's numeric figures (nested station tables flattened as ``label.key``), less its static state,
+    its inputs and its work counts, which a tolerance does not change."""
+    out = {}
+    skip = ("speed_kmh", "duration_s", "driver_x_m", "driver_y_m", "rhs_evaluations", "events_located",
+            "numerical_change_max")
+    for k, v in summary.items():
+        if isinstance(v, dict) and k != "numerical_change":
+            out.update(_figures(v, f"{prefix}{k}."))
+        elif (isinstance(v, float) and not isinstance(v, bool) and k not in skip and not k.startswith("static_")
+              and not k.startswith("numerical")):
+            out[prefix + k] = v
+    return out
+
+
+def numerical_change(summary, tight_summary) -> dict:
+    """Each summary figure's relative change from ``summary`` to the tighter run's ``tight_summary``:
+    ``(value - tight) / |tight|``. Figures that are zero or below 1e-9 (SI) in both runs change by 0."""
+    base, tight = _figures(summary), _figures(tight_summary)
+    out = {}
+    for k, a in base.items():
+        b = tight.get(k)
+        if b is None or not (math.isfinite(a) and math.isfinite(b)):
+            continue
+        if max(abs(a), abs(b)) <= 1e-9:
+            out[k] = 0.0
+        else:
+            out[k] = (a - b) / abs(b) if b != 0.0 else math.copysign(math.inf, a)
+    return out
+
+
+def attach_numerical_change(result, tight):
+    """Write ``numerical_change`` (figure -> relative change), ``numerical_change_max`` and the tighter run's
+    tolerance into ``result.summary``; warn (:class:`ConvergenceWarning`) where a figure changes by more than
+    0.5 %."""
+    from ..options import CONVERGENCE_WARN
+
+    change = numerical_change(result.summary, tight.summary)
+    worst = max((abs(v) for v in change.values()), default=0.0)
+    result.summary["numerical_change"] = change
+    result.summary["numerical_change_max"] = worst
+    how = {k: tight.inputs[k] for k in ("rtol", "step_s") if k in tight.inputs}
+    result.summary["numerical_check"] = how
+    big = sorted(((abs(v), k) for k, v in change.items() if abs(v) > CONVERGENCE_WARN), reverse=True)
+    if big:
+        listed = ", ".join(f"{k} {100 * change[k]:+.2g} %" for _, k in big[:4])
+        more = f" and {len(big) - 4} more" if len(big) > 4 else ""
+        setting = ", ".join(f"{k} = {v:g}" for k, v in how.items())
+        _warn(f"numerical check: {len(big)} summary figure(s) change by more than {100 * CONVERGENCE_WARN:g} % "
+              f"when rerun at {setting}: {listed}{more}; the run is not converged (tighten rtol, or shorten step_s)",
+              ConvergenceWarning)
+    return change
+
+
+def _simulate_once(plant, terrain, *, controller=None, **args):
+    """One run of :func:`simulate` (its arguments, less ``check_convergence``)."""
     if controller is not None:
         from ..control import simulate_controlled
 
-        return simulate_controlled(plant, terrain, controller, speed_kmh=speed_kmh, duration_s=duration_s,
-                                   start_m=start_m, model=model, terrain_right=terrain_right, sample_hz=sample_hz,
-                                   engine=engine, method=method, rtol=rtol, atol=atol, max_step=max_step,
-                                   initial_state=initial_state, **options)
-    job = prepare(plant, terrain, speed_kmh=speed_kmh, duration_s=duration_s, start_m=start_m, model=model,
-                  terrain_right=terrain_right, sample_hz=sample_hz, engine=engine, method=method, rtol=rtol, atol=atol,
-                  max_step=max_step, initial_state=initial_state, **options)
+        return simulate_controlled(plant, terrain, controller, **args)
+    job = prepare(plant, terrain, **args)
     return job() if callable(job) else _run(*job)
 
 
@@ -338,11 +424,11 @@ def run_setup(mdl, T, z0, sample_hz, engine, method, rtol, inputs, stamp_z0):
 
 
 def run_result(mdl, t_samples, T, W, U, inputs, integrated):
-    """(Result, error or None) from an integrator's (Z, D, n_filled, error, rhs count); the error carries the
+    """(Result, error or None) from an integrator's (Z, D, n_filled, error, counts); the error carries the
     Result as its partial result."""
-    Z, D, filled, err, n_rhs = integrated
+    Z, D, filled, err, counts = integrated
     result = make_result(mdl, t_samples[:filled], Z[:filled], D[:filled], T, W, U, inputs,
-                         "complete" if err is None else "failed", "" if err is None else str(err), n_rhs)
+                         "complete" if err is None else "failed", "" if err is None else str(err), counts)
     if err is not None:
         err.partial_result = result
     return result, err
@@ -426,8 +512,9 @@ def sample_inputs(T, W, t):
     return np.column_stack([np.interp(t, T, W[:, i]) for i in range(W.shape[1])]) if W.size else np.zeros((t.size, 0))
 
 
-def make_result(mdl, t, Z, D, T, W, U, inputs, status, message, n_rhs):
-    """A Result from the samples of a lumped model's run."""
+def make_result(mdl, t, Z, D, T, W, U, inputs, status, message, counts):
+    """A Result from the samples of a lumped model's run; ``counts`` the integrator's
+    :class:`~.counts.RunCounts`."""
     Ws = sample_inputs(T, W, t)
     # zero-order hold: a sample on a knot takes the command that starts there (as the integrators do);
     # the last knot's command would start after the run, so the end sample keeps the last interval's
@@ -439,7 +526,8 @@ def make_result(mdl, t, Z, D, T, W, U, inputs, status, message, n_rhs):
     sig = mdl.signals(t, Z, D, Ws, Us, with_commands=bool(np.any(U)))
     summary = summarize(sig, mdl, inputs)
     summary["track_model"] = inputs.get("track_model", "point follower")
-    summary["rhs_evaluations"] = int(n_rhs)
+    summary["rhs_evaluations"] = int(counts.rhs_evaluations)
+    summary["events_located"] = int(counts.events_located)
     if mdl.name == "state-space" and summary["series_range_exceeded_s"] > 0:
         _warn(f"{mdl.name} model: |phi_l| exceeded 30 deg for {summary['series_range_exceeded_s']:.3g} s "
               f"(max {summary['max_abs_arm_angle_deg']:.1f} deg); the paper's series are meant for 30 deg about static",

@@ -1,8 +1,10 @@
 """The systems the compiled integrator steps, by code: a lumped hull with stations, or a linear system.
 
 ``evaluate(kind, z, w, u, H, S, work, out)`` writes dz/dt into ``out`` and returns a
-status code of :mod:`trackride.physics.assembly` (``OK`` = 0). The integrator knows only
-this signature: which physics it steps is data (``kind``, ``H``, ``S``).
+status code of :mod:`trackride.physics.assembly` (``OK`` = 0); ``switches``, ``switch_modes``
+and ``switch_value`` give the kinks of its right-hand side as switching functions
+(:mod:`trackride.physics.switches`) for event location. The integrator knows only these
+signatures: which physics it steps is data (``kind``, ``H``, ``S``).
 
 * ``SYSTEM_LUMPED``: :func:`trackride.physics.assembly.rhs` (``H`` the hull vector, ``S``
   the station rows);
@@ -16,9 +18,10 @@ from __future__ import annotations
 import numpy as np
 
 from .._jit import kernel
-from ..physics import assembly
+from ..physics import assembly, switches as sw
 
-__all__ = ["SYSTEM_LUMPED", "SYSTEM_LINEAR", "evaluate", "pack_linear"]
+__all__ = ["SYSTEM_LUMPED", "SYSTEM_LINEAR", "evaluate", "pack_linear", "switch_count", "switches", "switch_modes",
+           "switch_value"]
 
 SYSTEM_LUMPED, SYSTEM_LINEAR = 0, 1
 
@@ -48,6 +51,38 @@ def evaluate(kind, z, w, u, H, S, work, out):
     if kind == SYSTEM_LINEAR:
         return linear_rhs(z, w, u, H, out)
     return assembly.rhs(z, w, u, H, S, work, out)
+
+
+@kernel
+def switch_count(kind, H, S):
+    """The number of switching functions of system ``kind`` (:mod:`trackride.physics.switches`; a linear
+    system has none)."""
+    if kind == SYSTEM_LINEAR:
+        return 0
+    return sw.switch_count(H, S)
+
+
+@kernel
+def switches(kind, z, w, u, H, S, mode, g):
+    """The switching functions of system ``kind`` at state ``z`` into ``g``."""
+    if kind != SYSTEM_LINEAR:
+        sw.switches(z, w, u, H, S, mode, g)
+
+
+@kernel
+def switch_modes(kind, z, H, S, mode):
+    """The modes (tables' intervals) of system ``kind``'s switching functions at ``z``; True if any changed."""
+    if kind == SYSTEM_LINEAR:
+        return False
+    return sw.switch_modes(z, H, S, mode)
+
+
+@kernel
+def switch_value(kind, z, w, u, H, S, mode, k, scratch):
+    """Switching function ``k`` of system ``kind`` at state ``z``."""
+    if kind == SYSTEM_LINEAR:
+        return 1.0
+    return sw.switch_value(z, w, u, H, S, mode, k, scratch)
 
 
 def pack_linear(A, B_w=None, B_u=None):
