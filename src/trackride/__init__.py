@@ -39,6 +39,7 @@ _LAZY = {
     "Result": ("solvers.result", "Result"),
     "SeriesRangeWarning": ("solvers.simulate", "SeriesRangeWarning"),
     "UnderResolvedWarning": ("solvers.simulate", "UnderResolvedWarning"),
+    "ConvergenceWarning": ("solvers.simulate", "ConvergenceWarning"),
     "build_model": ("models", "build_model"),
     "iso8608_two_track": ("terrain.two_track", "iso8608_two_track"),
     "TrackSpec": ("terrain.envelope", "TrackSpec"),

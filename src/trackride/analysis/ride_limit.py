@@ -109,6 +109,10 @@ class RideLimit:
     absorbed_power_status: str = NOT_ASSESSED
     shock_status: str = NOT_ASSESSED
     options: dict = field(default_factory=dict)
+    #: With ``check_convergence``: per crossed criterion, the relative change of its metric at the limit speed
+    #: when rerun at a 100 times tighter tolerance (``<criterion>_metric_change``) and the limit speed's shift
+    #: it makes, the speed found less the tighter run's [km/h] (``<criterion>_speed_change_kmh``).
+    numerical: dict = field(default_factory=dict)
 
     @property
     def ride_limit_speed_kmh(self):
@@ -163,7 +167,7 @@ def _ride_signal(result):
 
 def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=None, model="exact",
                         contact="unilateral", stops=True, lever="mechanism", gravity=True, sample_hz=1000.0,
-                        shock_sign="absolute", settle_s=0.0, track_model=None):
+                        shock_sign="absolute", settle_s=0.0, track_model=None, rtol=None, step_s=None):
     """[(absorbed power [W], shock peak [g])] of one traverse per speed [km/h], run as one batch
     (:func:`trackride.simulate_many`): at the driver's seat of a vehicle, at the hull of a station.
 
@@ -171,7 +175,8 @@ def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=
     rough section, else the whole profile, every wheel on it); the physical options by
     default (module docstring). ``shock_sign`` and ``settle_s`` [s] go to the ride metrics
     (:func:`trackride.ride.shock_peak_g`); ``track_model`` chooses how the wheels and track filter
-    the ground (:mod:`trackride.envelope`; default the stations' own ``[track]`` model).
+    the ground (:mod:`trackride.envelope`; default the stations' own ``[track]`` model); ``rtol`` (lumped
+    models) and ``step_s`` [s] (multibody) the integrator's, default :func:`trackride.simulate`'s.
     """
     from ..solvers.batch import simulate_many
     from ..solvers.simulate import load_plant
@@ -180,9 +185,10 @@ def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=
     prof = load_terrain(terrain)
     speeds = [_positive("speed_kmh", v, "km/h") for v in speeds_kmh]
     start, dist = _traverse(plant, prof, start_m, distance_m)
+    tol = {k: v for k, v in (("rtol", rtol), ("step_s", step_s)) if v is not None}
     cases = [dict(plant=plant, terrain=prof, speed_kmh=v, duration_s=dist / (v / 3.6), start_m=start, model=model,
                   contact=contact, stops=stops, lever=lever, gravity=gravity, sample_hz=sample_hz,
-                  track_model=track_model) for v in speeds]
+                  track_model=track_model, **tol) for v in speeds]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", SeriesRangeWarning)
         results = simulate_many(cases)
@@ -250,7 +256,7 @@ def _limit_speed(evaluate, speeds, limit, tol_kmh, max_evaluations, slope_factor
 
 
 def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=DEFAULT_SPEEDS_KMH, tol_kmh=0.1,
-               criterion="auto", max_evaluations=200, slope_factor=2.0, **options):
+               criterion="auto", max_evaluations=200, slope_factor=2.0, check_convergence=False, **options):
     """Ride-limit speeds [km/h] of a station or a vehicle (at the driver's seat) on a course (the search: module docstring).
 
     ``limit_w`` [W] and ``shock_limit_g`` [g] are the limits; ``speeds_kmh`` the scan grid
@@ -258,7 +264,8 @@ def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=D
     :data:`CRITERIA`. ``options`` go to :func:`course_metrics` (start_m, distance_m,
     model, contact, stops, lever, gravity, sample_hz, shock_sign, settle_s); the defaults
     are the physical options :data:`PHYSICAL_OPTIONS` (exact model, mechanism lever,
-    gravity, unilateral contact, stops).
+    gravity, unilateral contact, stops). ``check_convergence`` reruns the traverse at each limit
+    speed found at a 100 times tighter tolerance and fills :attr:`RideLimit.numerical`.
     """
     from ..solvers.simulate import load_plant
 
@@ -301,10 +308,40 @@ def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=D
         found[name] = (_limit_speed(lambda v, i=index: metrics_at(v)[i], speeds, limit, tol_kmh, int(max_evaluations),
                                     float(slope_factor), f"{name} on {prof.name}")
                        if name in criteria else (None, NOT_ASSESSED))
+    numerical = _numerical_check(st, prof, opts, found, cache, metrics_at) if check_convergence else {}
     evaluated = [{"speed_kmh": v, "absorbed_power_w": a, "shock_peak_g": s} for v, (a, s) in sorted(cache.items())]
     (ap_speed, ap_status), (shock_speed, shock_status) = found["absorbed-power"], found["shock"]
     return RideLimit(prof.name, prof.detrended_rms(), ap_speed, shock_speed, limit_w, shock_limit_g, evaluated,
-                     absorbed_power_status=ap_status, shock_status=shock_status, options=opts)
+                     absorbed_power_status=ap_status, shock_status=shock_status, options=opts, numerical=numerical)
+
+
+def _numerical_check(plant, prof, opts, found, cache, metrics_at):
+    """:attr:`RideLimit.numerical`: each crossed limit's metric rerun at a 100 times tighter tolerance."""
+    from ..options import MODEL_OPTIONS
+    from ..solvers.simulate import FAST_RTOL
+
+    if opts.get("model") == "multibody":
+        tight = {"step_s": 0.5 * (opts.get("step_s") or MODEL_OPTIONS["step_s"].default)}
+    else:
+        tight = {"rtol": max(1e-12, (opts.get("rtol") or FAST_RTOL) / 100.0)}
+    out = {}
+    for name, index in (("absorbed-power", 0), ("shock", 1)):
+        speed, status = found[name]
+        if status != CROSSED:
+            continue
+        base = metrics_at(speed)[index]
+        value = course_metrics(plant, prof, speed, **{**opts, **tight})[index]
+        key = name.replace("-", "_")
+        out[f"{key}_metric_change"] = (base - value) / abs(value) if value else 0.0
+        # the tighter run's crossing: its metric differs by (value - base) at the speed found; the local slope
+        # of the metric (its two nearest evaluations either side) turns that into a speed
+        vs = sorted(cache)
+        lo = max((v for v in vs if v < speed), default=None)
+        hi = min((v for v in vs if v > speed), default=None)
+        slope = ((cache[hi][index] - cache[lo][index]) / (hi - lo)) if lo is not None and hi is not None else 0.0
+        out[f"{key}_speed_change_kmh"] = (value - base) / slope if slope else float("nan")
+    out.update({f"check_{k}": v for k, v in tight.items()})
+    return out
 
 
 def _curve_terrain(name):
@@ -358,4 +395,5 @@ def ride_limits_table(limits):
         "limit_w": lim.limit_w, "shock_limit_g": lim.shock_limit_g,
         "absorbed_power_status": lim.absorbed_power_status, "shock_status": lim.shock_status,
         "ride_limit_speed_kmh": lim.ride_limit_speed_kmh,
+        **{f"numerical_{k}": v for k, v in lim.numerical.items() if not k.startswith("check_")},
     } for lim in limits])

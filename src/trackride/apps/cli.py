@@ -181,7 +181,8 @@ _SUMMARY_KEYS = ["model", "speed_kmh", "duration_s", "static_arm_angle_deg", "le
                  "peak_acceleration_mps2", "rms_acceleration_mps2", "driver_peak_acceleration_mps2",
                  "driver_rms_acceleration_mps2", "rms_pitch_acceleration_radps2", "peak_bounce_m", "rms_bounce_m",
                  "max_gas_pressure_pa", "min_track_force_n", "tensile_track_time_fraction", "rebound_stop_count",
-                 "bump_stop_count", "stop_contact_s", "liftoff_count", "liftoff_s", "series_range_exceeded_s"]
+                 "bump_stop_count", "stop_contact_s", "liftoff_count", "liftoff_s", "series_range_exceeded_s",
+                 "events_located", "numerical_change_max"]
 
 
 def _print_summary(summary):
@@ -343,7 +344,7 @@ def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shoc
     speed tried.
     """
     from ..analysis.ride_limit import DEFAULT_CURVE_TERRAINS, ride_limit_curve
-    from .report.ride_limit import write_ride_limits
+    from .report.ride_limit import numerical_text, write_ride_limits
 
     station = _plant(station or (None if vehicle else "representative-mbt"), vehicle)
     names = list(terrains) or ["rms-course-1in", "rms-course-2in", "rms-course-4in", "halfround-8in"]
@@ -352,15 +353,17 @@ def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shoc
     if out_dir:
         _check_out(out_dir)
     try:
+        # each limit speed states its numerical error: its traverse rerun at a 100 times tighter tolerance
         limits = ride_limit_curve(station, names, limit_w=limit_w, shock_limit_g=shock_g, tol_kmh=tol_kmh,
                                   criterion=criterion, model=model, contact=contact, lever=lever, gravity=gravity,
-                                  shock_sign=shock_sign, track_model=track_model)
+                                  shock_sign=shock_sign, track_model=track_model, check_convergence=True)
     except TrackrideError as exc:
         _fail(exc)
-    click.echo(f"{'course':<22} {'RMS [in]':>8} {'RMS [mm]':>8} {limit_w:g} W speed [km/h]  {shock_g:g} g speed [km/h]")
+    click.echo(f"{'course':<22} {'RMS [in]':>8} {'RMS [mm]':>8} {limit_w:g} W speed [km/h]  {shock_g:g} g speed [km/h]"
+               "  numerical change [km/h]")
     for lim in limits:
         click.echo(f"{lim.terrain:<22} {lim.roughness_rms_m / 0.0254:>8.2f} {lim.roughness_rms_m * 1e3:>8.1f} "
-                   f"{lim.describe('absorbed-power'):>20} {lim.describe('shock'):>18}")
+                   f"{lim.describe('absorbed-power'):>20} {lim.describe('shock'):>18}  {numerical_text(lim)}")
     if out_dir:
         paths = _write_or_fail(write_ride_limits, limits, out_dir)
         click.echo(f"wrote {paths[0]} and {paths[1]}")
@@ -372,7 +375,8 @@ def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shoc
         models = [track_model] if track_model else ["point", "wheel", "shoes", "fixed-footprint"]
         try:
             curves = {m: obstacle_curve(station, shock_limit_g=shock_g, tol_kmh=tol_kmh, model=model, contact=contact,
-                                        lever=lever, gravity=gravity, shock_sign=shock_sign, track_model=m)
+                                        lever=lever, gravity=gravity, shock_sign=shock_sign, track_model=m,
+                                        check_convergence=True)
                       for m in models}
         except TrackrideError as exc:
             _fail(exc)

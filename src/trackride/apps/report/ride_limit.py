@@ -8,7 +8,19 @@ from ...analysis import ride_limit as rl
 from ...io import atomic_write_text
 from . import figures
 
-__all__ = ["write_ride_limits", "write_obstacle_curves", "plot_ride_limit_curve", "write_ride_limit_report"]
+__all__ = ["write_ride_limits", "write_obstacle_curves", "plot_ride_limit_curve", "write_ride_limit_report",
+           "numerical_text"]
+
+
+def numerical_text(lim):
+    """A limit's numerical check as text: each crossed limit speed's shift [km/h] when rerun at a 100 times
+    tighter tolerance (``"-"`` where no limit was crossed or it was not checked)."""
+    parts = []
+    for key, label in (("absorbed_power", "W"), ("shock", "g")):
+        dv = lim.numerical.get(f"{key}_speed_change_kmh")
+        if dv is not None:
+            parts.append(f"{label} {dv:+.2g}" if dv == dv else f"{label} n/a")
+    return ", ".join(parts) or "-"
 
 
 def write_obstacle_curves(curves, out_dir):
@@ -48,9 +60,12 @@ def write_ride_limit_report(limits, curves, inputs, out_dir):
              f"Limits: absorbed power {limits[0].limit_w:g} W on rough courses, shock {limits[0].shock_limit_g:g} g "
              "on obstacles (trackride.analysis.ride_limit). \"at or below\": reached at the lowest speed tried; "
              "\"not reached\": not up to the top of the speed grid.", "",
-             "| course | RMS roughness [mm] | absorbed-power speed [km/h] | shock speed [km/h] |", "|---|---|---|---|"]
+             "The numerical change is each limit speed's own error: the speed found less the speed its traverse "
+             "gives when rerun at a 100 times tighter tolerance [km/h].", "",
+             "| course | RMS roughness [mm] | absorbed-power speed [km/h] | shock speed [km/h] | numerical change [km/h] |",
+             "|---|---|---|---|---|"]
     lines += [f"| {lim.terrain} | {lim.roughness_rms_m * 1e3:.1f} | {lim.describe('absorbed-power')} | "
-              f"{lim.describe('shock')} |" for lim in limits]
+              f"{lim.describe('shock')} | {numerical_text(lim)} |" for lim in limits]
     lines += ["", "Data: [ride_limits.csv](ride_limits.csv).", "", "![ride-limit curve](ride_limit_curve.png)"]
     if curves:
         heights = [h for h, _ in next(iter(curves.values()))]

@@ -82,8 +82,21 @@ def default_cases():
 
 
 def _run(st, case, model, **options):
+    # every run states its numerical error: rerun at a 100 times tighter tolerance (multibody: half the step)
     return simulate(st, load_terrain(case.terrain), speed_kmh=case.speed_kmh, duration_s=case.duration_s,
-                    start_m=case.start_m, model=model, **options)
+                    start_m=case.start_m, model=model, check_convergence=True, **options)
+
+
+def _numerical(summary, keys):
+    """The runs' numerical change of ``keys`` [%] (check_convergence), and the largest of any figure [%]."""
+    change = summary.get("numerical_change", {})
+    return {f"numerical_change_{k}_pct": 100 * change.get(k, float("nan")) for k in keys} | {
+        "numerical_change_max_pct": 100 * summary.get("numerical_change_max", float("nan"))}
+
+
+def _pct(value):
+    """A numerical change [%] for the tables: two significant digits, signed."""
+    return "n/a" if value != value else f"{value:+.2g}"
 
 
 def _pair(a, b):
@@ -113,6 +126,7 @@ def validate(out_dir, *, station="representative-mbt", cases=None):
                 "rms_acceleration_mps2": s["rms_acceleration_mps2"], "rms_bounce_m": s["rms_bounce_m"],
                 "max_abs_arm_angle_deg": s["max_abs_arm_angle_deg"], "bump_stop_count": s["bump_stop_count"],
                 "rebound_stop_count": s["rebound_stop_count"], "tensile_track_time_fraction": s["tensile_track_time_fraction"],
+                **_numerical(s, ("rms_acceleration_mps2", "peak_acceleration_mps2")),
             })
         for a, b in (("state-space", "multibody"), ("exact", "multibody"), ("state-space", "exact"), ("state-space best", "multibody")):
             pair_rows.append({"case": case.label, "pair": f"{a} vs {b}", **_pair(runs[a], runs[b])})
@@ -196,17 +210,20 @@ def _write_report(out, st, cases, model_rows, pair_rows, budget_rows, elapsed):
         f"Station `{st.name}` ({st.source}). Multibody: Exudyn, generalized-alpha, step {DEFAULT_STEP_S:g} s.",
         "`state-space best` is Eq. (20) with the mechanism's lever f1 and the gravity terms restored "
         "(`lever='mechanism', gravity=True`).",
+        "The numerical change is each run's own error: the relative change of its figure when rerun at a 100 times "
+        "tighter tolerance (the multibody model at half its step).",
         "",
         "## Peak and RMS acceleration, RMS bounce",
         "",
-        "| case | model | peak X'' [m/s^2] | RMS X'' [m/s^2] | RMS X [mm] | max abs phi_l [deg] | stops (bump/rebound) | tensile track [%] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| case | model | peak X'' [m/s^2] | RMS X'' [m/s^2] | RMS X [mm] | max abs phi_l [deg] | stops (bump/rebound) | tensile track [%] | numerical change RMS / peak [%] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in model_rows:
         lines.append(
             f"| {r['case']} | {r['model']} | {r['peak_acceleration_mps2']:.3f} | {r['rms_acceleration_mps2']:.4f} | "
             f"{r['rms_bounce_m'] * 1e3:.2f} | {r['max_abs_arm_angle_deg']:.1f} | {r['bump_stop_count']}/{r['rebound_stop_count']} | "
-            f"{100 * r['tensile_track_time_fraction']:.2f} |"
+            f"{100 * r['tensile_track_time_fraction']:.2f} | {_pct(r['numerical_change_rms_acceleration_mps2_pct'])} / "
+            f"{_pct(r['numerical_change_peak_acceleration_mps2_pct'])} |"
         )
     lines += [
         "",
@@ -372,6 +389,7 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     for case in cases:
         kw = dict(speed_kmh=case.speed_kmh, duration_s=case.duration_s, start_m=case.start_m, contact="unilateral",
                   terrain_right=case.terrain_right)
+        kw["check_convergence"] = True  # each run states its numerical error (the multibody vehicle at half its step)
         runs = {name: simulate(v, case.terrain, model=model, **kw, **opts) for name, model, opts, _ in chain}
         runs["state-space best"] = simulate(v, case.terrain, model="state-space", **kw, **BEST_STATE_SPACE)
         for name, r in runs.items():
@@ -384,7 +402,8 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
                                "rms_pitch_acceleration_radps2": s["rms_pitch_acceleration_radps2"],
                                "rms_roll_acceleration_radps2": s["rms_roll_acceleration_radps2"],
                                "liftoff_s": s.get("liftoff_s", float("nan")),
-                               "stop_contact_s": s.get("stop_contact_s", float("nan"))})
+                               "stop_contact_s": s.get("stop_contact_s", float("nan")),
+                               **_numerical(s, ("driver_rms_acceleration_mps2", "driver_peak_acceleration_mps2"))})
         ref = runs["multibody"]
         for a in ("state-space (paper)", "exact (paper form)", "exact, lever f1, gravity", "state-space best",
                   "multibody, physical geometry"):
@@ -402,15 +421,18 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
              f"Vehicle `{v.name}` ({v.n_stations} stations). Unilateral track, stops on. `exact, lever f1, gravity` "
              "is the lumped model of the vehicle notes' equations; the multibody vehicle (the notes' geometry, the "
              "default) is the independent check, and the multibody vehicle with the physical geometry measures what "
-             "the notes' conventions leave out.", "",
+             "the notes' conventions leave out. The numerical change is each run's own error: the relative change of "
+             "its figure when rerun at a 100 times tighter tolerance (the multibody vehicle at half its step).", "",
              "## Accelerations per model", "",
              "| case | model | RMS CG [m/s^2] | peak CG | RMS driver [m/s^2] | peak driver | RMS pitch [rad/s^2] | "
-             "RMS roll [rad/s^2] |", "|---|---|---|---|---|---|---|---|"]
+             "RMS roll [rad/s^2] | numerical change driver RMS / peak [%] |", "|---|---|---|---|---|---|---|---|---|"]
     for r in model_rows:
         lines.append(f"| {r['case']} | {r['model']} | {r['rms_cg_acceleration_mps2']:.4f} | "
                      f"{r['peak_cg_acceleration_mps2']:.3f} | {r['rms_driver_acceleration_mps2']:.4f} | "
                      f"{r['peak_driver_acceleration_mps2']:.3f} | {r['rms_pitch_acceleration_radps2']:.4f} | "
-                     f"{r['rms_roll_acceleration_radps2']:.4f} |")
+                     f"{r['rms_roll_acceleration_radps2']:.4f} | "
+                     f"{_pct(r['numerical_change_driver_rms_acceleration_mps2_pct'])} / "
+                     f"{_pct(r['numerical_change_driver_peak_acceleration_mps2_pct'])} |")
     lines += ["", "## Against the multibody vehicle (RMS and peak differences in %, normalised RMS of the difference)",
               "", "| case | pair | CG rms / peak / nrms | driver rms / peak / nrms | pitch rms / peak / nrms |",
               "|---|---|---|---|---|"]
