@@ -121,3 +121,58 @@ def test_ride_limit_states_its_speeds_numerical_change(station):
                                                   **opts)[1]
     assert n["shock_metric_change"] == pytest.approx((base - tight) / tight, rel=1e-6, abs=1e-12)
     assert np.isfinite(base)
+
+
+@needs_numba
+def test_a_sweep_row_carries_its_numerical_change_and_old_case_ids_stay():
+    from trackride.apps.sweep import expand, run_cases
+
+    base = {"station": "representative-mbt", "terrain": "rms-course-2in", "speed_kmh": [15.0, 25.0],
+            "duration_s": 3.0, "start_m": 100.0}
+    plain = expand(dict(base))
+    checked = expand({**base, "check_convergence": True})
+    # off by default, and then not part of a case's id: journals written before the key keep their ids
+    assert [c["case_id"] for c in plain] == [c["case_id"] for c in expand({**base, "check_convergence": False})]
+    assert not {c["case_id"] for c in plain} & {c["case_id"] for c in checked}
+    rows = run_cases(checked, time_limit_s=None)
+    for row, case in zip(rows, checked):
+        assert row["status"] == "complete", row["message"]
+        one = tr.simulate("representative-mbt", "rms-course-2in", speed_kmh=case["speed_kmh"], duration_s=3.0,
+                          start_m=100.0, check_convergence=True)
+        assert row["numerical_change_max"] == pytest.approx(one.summary["numerical_change_max"], rel=1e-9)
+        assert row["numerical_change_rms_acceleration_mps2"] == pytest.approx(
+            one.summary["numerical_change"]["rms_acceleration_mps2"], rel=1e-9, abs=1e-15)
+    assert "numerical_change_max" not in run_cases(plain[:1], time_limit_s=None)[0]
+
+
+def test_a_sweeps_check_convergence_must_be_true_or_false():
+    from trackride.apps.sweep import expand, validate_case
+
+    case = expand({"station": "representative-mbt", "terrain": "rms-course-2in", "speed_kmh": 20.0,
+                   "duration_s": 3.0, "start_m": 100.0, "check_convergence": "yes"})[0]
+    with pytest.raises(tr.ParameterError) as info:
+        validate_case(case)
+    assert "check_convergence" in str(info.value)
+
+
+@needs_numba
+def test_a_studys_trials_carry_the_numerical_change():
+    pytest.importorskip("optuna")
+    from trackride.apps.optimize import study_from_mapping
+    from trackride.apps.optimize.study import evaluate_design
+
+    table = {
+        "name": "check", "station": "representative-mbt", "algorithm": "nsga2", "trials": 1, "workers": 1,
+        "parameter": [{"key": "damping_ns_per_m", "low": 1e5, "high": 4e5}],
+        "objective": [{"kind": "absorbed-power", "course": "rms-course-2in", "speed_kmh": 20.0},
+                      {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [5.0, 15.0, 25.0, 35.0],
+                       "tol_kmh": 0.5}],
+        "options": {"check_convergence": True}}
+    out = evaluate_design(study_from_mapping(table), {"damping_ns_per_m": 2.5e5})
+    m = out["metrics"]
+    run_key = next(k for k in m if k.endswith("rms-course-2in.numerical_change_max"))
+    assert 0.0 <= m[run_key] < 5e-3
+    assert any(k.endswith("halfround-8in.numerical_shock_speed_change_kmh") for k in m)
+    with pytest.raises(tr.ParameterError) as info:
+        study_from_mapping({**table, "options": {"check_convergence": 1}})
+    assert "check_convergence" in str(info.value)

@@ -96,6 +96,7 @@ SWEEP_KEYS = {
     "gravity": None,
     "series_terms": 5,
     "sample_hz": 1000.0,
+    "check_convergence": False,
 }
 #: Row statuses, see the module docstring.
 STATUSES = ("complete", "failed", "invalid", "error", "timeout")
@@ -235,7 +236,9 @@ def expand(config: dict) -> list[dict]:
         if terrain_key not in digests:
             digests[terrain_key] = _terrain_digest(case["terrain"])
         case["terrain_sha256"] = digests[terrain_key]
-        key = json.dumps({k: v for k, v in case.items() if k not in ("station_params", "varied")}, sort_keys=True, default=str)
+        # (check_convergence enters the id only when on, so the ids of sweeps written before it stay the same)
+        key = json.dumps({k: v for k, v in case.items() if k not in ("station_params", "varied")
+                          and not (k == "check_convergence" and v is False)}, sort_keys=True, default=str)
         case["case_id"] = hashlib.sha1(key.encode()).hexdigest()[:16]
         cases.append(case)
     return cases
@@ -278,6 +281,7 @@ def validate_case(case: dict) -> None:
     more than 60 Hz).
     """
     from ..models import MODEL_NAMES
+    from ..options import RUN_OPTIONS, check_option
     from ..solvers.simulate import prepare
 
     station = _station(_station_key(case))
@@ -301,7 +305,9 @@ def validate_case(case: dict) -> None:
                              key="sample_hz", value=sample_hz)
     try:
         # every check simulate() makes, without running: one definition of what a valid run is
-        prepare(station, profile, **_simulate_args(case))
+        args = _simulate_args(case)
+        check_option(RUN_OPTIONS["check_convergence"], args.pop("check_convergence", False))
+        prepare(station, profile, **args)
     except TypeError:  # an unhashable or odd option value (a table or list inside a list)
         raise ParameterError(f"options of case {case['case_id']}: a value is a table or list; "
                              "each grid value must be a number, text or true/false", key="options", value=None) from None
@@ -336,6 +342,8 @@ def _simulate_args(case: dict) -> dict:
             args[k] = case[k]
     if case.get("series_terms") is not None:
         args["series_terms"] = case["series_terms"]  # refused by simulate() for models it does not apply to
+    if case.get("check_convergence") is not None and case.get("check_convergence") is not False:
+        args["check_convergence"] = case["check_convergence"]  # checked by simulate(): True or False
     return args
 
 
@@ -358,6 +366,10 @@ def _result_row(case: dict, outcome, notes) -> dict:
         row.update(status="complete", message="", error_type="", engine=outcome.inputs.get("engine", "exudyn"))
         for k in _SUMMARY_KEYS:
             row[k] = outcome.summary[k]
+        if "numerical_change" in outcome.summary:  # check_convergence: the run's own numerical error
+            row["numerical_change_max"] = outcome.summary["numerical_change_max"]
+            for k in ("rms_acceleration_mps2", "peak_acceleration_mps2"):
+                row[f"numerical_change_{k}"] = outcome.summary["numerical_change"].get(k)
         rm = ride_metrics(outcome["bounce_acceleration_mps2"], case["sample_hz"])
         row.update({k: v for k, v in rm.items() if k not in row})
     except SimulationError as exc:

@@ -44,7 +44,8 @@ _STUDY_KEYS = ("name", "station", "vehicle", "algorithm", "trials", "seed", "par
                "options", "workers")
 _OPTION_KEYS = {"model": ("exact", "state-space"), "contact": ("unilateral", "bilateral"),
                 "lever": ("mechanism", "constant"), "gravity": (True, False), "stops": (True, False),
-                "sample_hz": None, "track_model": ("point", "wheel", "shoes", "fixed-footprint")}
+                "sample_hz": None, "track_model": ("point", "wheel", "shoes", "fixed-footprint"),
+                "check_convergence": (False, True)}
 _DEFAULT_SPEEDS_KMH = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)
 
 
@@ -409,6 +410,8 @@ def evaluate_design(study: dict, params: dict) -> dict:
                     speed = obj["speeds_kmh"][-1]
                 metrics[f"{obj['name']}.{course}.speed_kmh"] = float(speed)
                 metrics[f"{obj['name']}.{course}.status"] = status
+                for k, v in lim.numerical.items():  # check_convergence: the limit's numerical change
+                    metrics[f"{obj['name']}.{course}.numerical_{k}"] = v
                 speeds.append(float(speed))
                 at.append((obj["name"], course, float(speed)))
             values.append(min(speeds) if obj["combine"] == "min" else sum(speeds) / len(speeds))
@@ -427,6 +430,8 @@ def evaluate_design(study: dict, params: dict) -> dict:
         if isinstance(r, Exception):
             raise r
         m = _run_metrics(r, plant, sample_hz)
+        if "numerical_change_max" in r.summary:  # check_convergence: the run's numerical change
+            metrics[f"{name}.{course}.numerical_change_max"] = r.summary["numerical_change_max"]
         runs.append((name, course, speed, m))
         for k, v in m.items():
             metrics[f"{name}.{course}.{k}"] = v
