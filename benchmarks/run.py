@@ -17,6 +17,11 @@
    run has filled the compiled cache, against a bare ``python -c "import numpy, scipy.integrate"``.
 4. A sweep of ``--sweep-cases`` single-station cases through ``trackride sweep`` (a fresh
    process, the Dask cluster's start included).
+5. Event location (issue 24): the compiled kernel with events on and off, at the default rtol and
+   against the default before events (rtol 1e-6, no events), on a case with wheels lifting off
+   (``tests/data/symmetric-torsion-5x2.toml`` on 3-in and 1.5-in courses at 15 km/h) and on one
+   without (the station of part 1); and the limit of the station's computation on this machine:
+   the right-hand side's own cost times the evaluations the knots and samples need at least.
 """
 
 from __future__ import annotations
@@ -95,7 +100,8 @@ def main():
     ap.add_argument("--sweep-cases", type=int, default=1000, help="cases in the sweep benchmark")
     ap.add_argument("--skip-multibody", action="store_true")
     ap.add_argument("--skip-sweep", action="store_true")
-    ap.add_argument("--only", choices=("station", "vehicle", "cli", "sweep"), default=None, help="run one part only")
+    ap.add_argument("--only", choices=("station", "vehicle", "cli", "sweep", "events"), default=None,
+                    help="run one part only")
     args = ap.parse_args()
     import numba
 
@@ -121,6 +127,8 @@ def main_parts(args, st, prof, run, T, W, t_s, duration, speed):
               f"bare `python -c \"import numpy, scipy.integrate\"`: {bare:.2f} s; ratio {cold / bare:.1f}")
     if only in (None, "sweep") and not args.skip_sweep:
         _sweep_part(args)
+    if only in (None, "events"):
+        _events_part(args, st, T, W, t_s, duration)
 
 
 def _station_part(args, st, prof, run, T, W, t_s, duration, speed):
@@ -215,6 +223,82 @@ def _sweep_part(args):
         last = (res.stdout.strip().splitlines() or [f"failed: {res.stderr.strip().splitlines()[-1:]}"])[-1]
     print(f"\n4. `trackride sweep` of {3 * n_p * len(speeds)} cases of 20 s (a fresh process, cluster start "
           f"included): {wall:.1f} s wall; {last}")
+
+
+def _kernel_case(plant, left, right, speed, duration, start, **opts):
+    from trackride.solvers.simulate import prepare, run_setup
+
+    job = prepare(plant, left, terrain_right=right, speed_kmh=speed, duration_s=duration, start_m=start, **opts)
+    mdl, T, W, z0 = job[:4]
+    U, t, _ = run_setup(mdl, T, z0, 1000.0, "fast", "DOP853", job[7], job[10], False)
+    return mdl, T, W, U, z0, t
+
+
+def _rhs_ns(model, z, w, u, n=200_000):
+    """The compiled right-hand side's own cost [ns per call], in a compiled loop (no Python between calls)."""
+    import numba
+
+    from trackride.physics import assembly as asm
+
+    @numba.njit(cache=False)
+    def loop(z, w, u, H, S, work, out, n):
+        acc = 0.0
+        for k in range(n):
+            z[0] += 1e-12  # a new state each call: nothing to hoist
+            asm.rhs(z, w, u, H, S, work, out)
+            acc += out[0]
+        return acc
+
+    work, out = np.empty(asm.work_size(model.n_stations)), np.empty(model.n_states)
+    loop(z.copy(), w, u, model.H, model.S, work, out, 10)
+    t0 = time.perf_counter()
+    loop(z.copy(), w, u, model.H, model.S, work, out, n)
+    return 1e9 * (time.perf_counter() - t0) / n
+
+
+def _events_part(args, st, T, W, t_s, duration):
+    # ---- 5. events ------------------------------------------------------------------------
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+    import symmetric_vehicles as sv
+
+    veh = tr.load_vehicle(Path(__file__).resolve().parents[1] / "tests" / "data" / "symmetric-torsion-5x2.toml")
+    left, right = sv.course("rms-course-2in", 1.5, "rms-3in"), sv.course("rms-course-1in", 1.5, "rms-1.5in")
+    lift = _kernel_case(veh, left, right, 15.0, 10.0, 100.0, model="exact", contact="unilateral", lever="mechanism",
+                        stops=True)
+    smooth_model = build_model("state-space", st)
+    smooth = (smooth_model, T, W, np.zeros((T.size, 2)), smooth_model.initial_state(), t_s)
+    print("\n5. Event location: the compiled kernel, median of runs [ms] and rhs evaluations")
+    print(f"{'case':<44} {'setting':<26} {'time [ms]':>10} {'rhs':>8} {'events':>7} {'x before':>9}")
+    for label, (mdl, T_, W_, U_, z0, t_) in (("wheels lifting off (5x2 torsion, 15 km/h)", lift),
+                                            ("no lift-off (station, 20 km/h)", smooth)):
+        rows = {}
+        for name, rtol, events in (("before: rtol 1e-6, no events", 1e-6, False), ("rtol 1e-6, events", 1e-6, True),
+                                   (f"default: rtol {FAST_RTOL:g}, no events", FAST_RTOL, False),
+                                   (f"default: rtol {FAST_RTOL:g}, events", FAST_RTOL, True)):
+            t_run, out = median_time(lambda: integrate_model(mdl, T_, W_, U_, z0, t_, rtol, events=events),
+                                     args.repeats)
+            rows[name] = (t_run, out[4])
+        base = rows["before: rtol 1e-6, no events"][0]
+        for name, (t_run, c) in rows.items():
+            print(f"{label:<44} {name:<26} {1e3 * t_run:>10.2f} {c.rhs_evaluations:>8} {c.events_located:>7} "
+                  f"{t_run / base:>9.2f}")
+        on, off = rows[f"default: rtol {FAST_RTOL:g}, events"][0], rows[f"default: rtol {FAST_RTOL:g}, no events"][0]
+        print(f"{'':<44} cost of events at the default rtol: {on / off:.2f}x")
+    # the limit of the station's computation: every knot interval needs one step of 6 evaluations (FSAL), every
+    # sample one evaluation for its derivative; the right-hand side's cost is measured alone
+    mdl = smooth_model
+    ns = _rhs_ns(mdl, np.full(mdl.n_states, 1e-3), np.zeros(1), np.zeros(2))
+    t_kernel, out = median_time(lambda: integrate_model(mdl, T, W, smooth[3], mdl.initial_state(), t_s, FAST_RTOL),
+                                args.repeats)
+    c = out[4]
+    floor = (6 * (T.size - 1) + t_s.size) * ns * 1e-9
+    at_work = c.rhs_evaluations * ns * 1e-9
+    print(f"\nstation kernel: {1e3 * t_kernel:.2f} ms for {duration:g} s; {T.size - 1} knot intervals, {c.steps} steps "
+          f"({c.steps / (T.size - 1):.2f} a knot), {c.rejected_steps} rejected, {c.rhs_evaluations} rhs evaluations "
+          f"({t_s.size} of them for the samples' derivatives)")
+    print(f"rhs alone: {ns:.0f} ns a call; the kernel's own evaluations at that cost: {1e3 * at_work:.2f} ms "
+          f"({t_kernel / at_work:.2f}x of it in the kernel); the floor of one step a knot and one evaluation a "
+          f"sample: {1e3 * floor:.2f} ms, the kernel {t_kernel / floor:.2f}x above it")
 
 
 if __name__ == "__main__":
