@@ -30,9 +30,9 @@ __all__ = ["simulate", "simulate_ground", "SeriesRangeWarning", "UnderResolvedWa
 #: Default relative tolerances of the SciPy and the compiled engine. The compiled engine's was 1e-6
 #: until event location (issue 24); runs whose lightly damped wheels hop are sensitive to every
 #: local error (benchmarks/convergence.py: a symmetric 5 x 2 torsion-bar vehicle with two undamped
-#: axles moved by up to 1.7 % RMS and 14 % peak at 1e-6 with events, by at most 0.2 % RMS and 1 %
-#: peak at 1e-7 where the stops act), and 1e-7 costs 1.3 x the work of 1e-6 on a smooth run
-#: (knot-to-knot stepping bounds the step more often than the tolerance does).
+#: axles moved by up to 1.7 % RMS and 17 % peak at 1e-6 with events, by at most 0.2 % RMS and 0.5 %
+#: peak at 1e-7 where the stops act; docs/model.md), and 1e-7 costs 1.3 x the work of 1e-6 on a
+#: smooth run (knot-to-knot stepping bounds the step more often than the tolerance does).
 DEFAULT_RTOL = 1e-9
 FAST_RTOL = 1e-7
 #: The lowest sample rate, as a multiple of the model's highest linear mode: below 2.5 x the
