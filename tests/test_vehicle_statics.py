@@ -13,19 +13,29 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-hypothesis = pytest.importorskip("hypothesis")
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+import trackride as tr
+from trackride.errors import EquilibriumError
+from trackride.params.vehicle import vehicle_from_mapping
 
-import trackride as tr  # noqa: E402
-from trackride.errors import EquilibriumError, TrackrideError  # noqa: E402
-from trackride.params.vehicle import vehicle_from_mapping  # noqa: E402
+try:
+    from hypothesis import assume, given, settings
+    from hypothesis import strategies as st
+except ImportError:  # a test dependency: without it the two generated tests are skipped, the other six still run
+    st = None
 
 sys.path.insert(0, str(Path(__file__).parent))
 import reference_statics as rs  # noqa: E402
 
 #: Agreement asked of the statics (issue 15): attitude and arm angles [deg], loads (relative).
 ATTITUDE_DEG, LOADS_REL = 1e-4, 1e-6
+
+
+def _generated(strategies, **options):
+    """Hypothesis's ``settings(**options)`` and ``given(*strategies())`` on a test; a skip where hypothesis is
+    missing (``strategies`` is called only where it is installed)."""
+    if st is None:
+        return pytest.mark.skip(reason="hypothesis is not installed (the test extra)")
+    return lambda test: settings(**options)(given(*strategies())(test))
 
 
 def _table(axles, spacing, cg_share, alpha_deg, hull_per_station, width=3.0):
@@ -66,8 +76,7 @@ def _station_values(draw):
             "unsprung_mass_kg": draw(st.floats(200.0, 450.0))}
 
 
-@st.composite
-def vehicles(draw):
+def _vehicles(draw):
     n_axle = draw(st.integers(4, 8))
     axles = []
     for _ in range(n_axle):
@@ -83,6 +92,11 @@ def vehicles(draw):
     axles[-1] = [{"sides": ["left", "right"], **_station_values(draw)}]
     return _table(axles, spacing=draw(st.floats(0.7, 1.0)), cg_share=draw(st.floats(-0.10, 0.10)),
                   alpha_deg=draw(st.floats(35.0, 60.0)), hull_per_station=draw(st.floats(3000.0, 4300.0)))
+
+
+def vehicles():
+    """Vehicles as users build them: 4 to 8 axle positions of pairs, per-side values and one-sided stations."""
+    return st.composite(_vehicles)()
 
 
 def _check_against_reference(table, lever):
@@ -137,8 +151,8 @@ def _placed_without_statics(table):
                       "driver_x_m": v.driver_x_m, "driver_y_m": v.driver_y_m, "stations": v.stations})
 
 
-@settings(max_examples=300 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 30, deadline=None)
-@given(vehicles(), st.sampled_from(["constant", "mechanism"]))
+@_generated(lambda: (vehicles(), st.sampled_from(["constant", "mechanism"])),
+            max_examples=300 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 30, deadline=None)
 def test_generated_uneven_vehicles_rest_where_the_energy_minimum_is(table, lever):
     _check_against_reference(table, lever)
 
@@ -190,8 +204,10 @@ def test_the_cli_reports_a_tipping_vehicle_in_one_line(tmp_path):
                     'station_file = "representative-mbt"\n'
                     + "".join(f"[[vehicle.station]]\nx_m = {x}\n" for x in (-0.3, -1.1, -1.9, -2.7)), encoding="utf-8")
     res = CliRunner().invoke(main, ["vehicle", "--vehicle", str(path)])
-    assert res.exit_code == 1 and "outside the stations' support" in res.output
-    assert not isinstance(res.exception, TrackrideError) or res.output.count("\n") == 1
+    assert res.exit_code == 1, res.output
+    # the whole of what the user sees (stdout and stderr): one line, click's "Error: " and the statics' message
+    lines = res.output.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: ") and "outside the stations' support" in lines[0], lines
 
 
 def test_the_issue_vehicle_rides_as_the_independent_reference():
@@ -268,9 +284,8 @@ def _multibody_against_reference(table, duration_s=1.5, stops=True):
     return out
 
 
-@settings(max_examples=40 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 3, deadline=None,
-          derandomize=os.environ.get("HYPOTHESIS_PROFILE") != "dev")
-@given(vehicles())
+@_generated(lambda: (vehicles(),), max_examples=40 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 3,
+            deadline=None, derandomize=os.environ.get("HYPOTHESIS_PROFILE") != "dev")
 def test_the_multibody_vehicle_on_generated_uneven_vehicles_agrees_with_the_reference(table):
     """Issue 15's goal for the multibody vehicle on vehicles as users build them (the generator of the statics
     test): within 2 % RMS and 3 % peak, statics within 0.005 deg and 0.05 %. Unilateral track, stops on. Measured
@@ -280,8 +295,9 @@ def test_the_multibody_vehicle_on_generated_uneven_vehicles_agrees_with_the_refe
     ``HYPOTHESIS_PROFILE=dev`` draws 40 at random."""
     pytest.importorskip("exudyn")
     d = _multibody_against_reference(table)
-    if d is None:
-        return
+    # a draw without a rest compares nothing: rejected, so hypothesis draws on until it has compared max_examples
+    # vehicles (it counts only the draws that pass assume), and fails its filtering health check if it cannot
+    assume(d is not None)
     assert d["pitch_deg"] < 0.005 and d["roll_deg"] < 0.005 and d["loads"] < 5e-4, d
     for key in ("bounce_acceleration_mps2", "driver_acceleration_mps2", "pitch_acceleration_radps2"):
         assert abs(d[key][0]) < 0.02 and abs(d[key][1]) < 0.03, (key, d[key])
