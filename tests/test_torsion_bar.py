@@ -96,12 +96,30 @@ def test_telescopic_lever_is_the_derivative_of_its_compression():
         x_lo = telescopic_geometry(phi - h, ax, az, hx, hz)[0]
         assert telescopic_geometry(phi, ax, az, hx, hz)[1] == pytest.approx((x_hi - x_lo) / (2 * h), rel=1e-7)
     assert telescopic_geometry(0.0, ax, az, hx, hz)[0] == 0.0
-    # the arm point turns as the wheel does: a point on the arm line at full rebound stays on it
-    L, alpha = 0.5, math.radians(40.0)
-    wx, wz = -L * math.sin(alpha), -L * math.cos(alpha)
-    phi = 0.3
-    c, s = math.cos(phi), math.sin(phi)
-    assert (c * wx + s * wz, -s * wx + c * wz) == pytest.approx((-L * math.sin(alpha + phi), -L * math.cos(alpha + phi)))
+
+
+def test_the_telescopic_damper_turns_with_the_wheel():
+    """The damper's arm point turns with the arm as the wheel does: a point on the arm line at radius r (the
+    wheel's direction at full rebound, x = -r sin(alpha), z = -r cos(alpha)) is, at phi, where the wheel's own
+    kinematics put a wheel on an arm of length r (trackride.physics.kinematics.wheel_rise: it has risen by
+    r cos(alpha) - r cos(alpha + phi)) and its horizontal place -r sin(alpha + phi). The compression
+    telescopic_geometry gives is the damper's length at full rebound less its distance from there to the hull
+    point."""
+    from trackride.physics.kinematics import wheel_lever, wheel_rise
+
+    alpha, hx, hz = math.radians(40.0), -0.6, 0.2
+    for r in (0.15, 0.5):
+        ax, az = -r * math.sin(alpha), -r * math.cos(alpha)
+        length0 = math.hypot(ax - hx, az - hz)
+        for phi in np.linspace(0.0, 0.8, 9):
+            px = -wheel_lever(phi, alpha, r)  # the wheel's horizontal place behind the pivot: -r sin(alpha + phi)
+            pz = az + wheel_rise(phi, alpha, r)
+            compression, lever = telescopic_geometry(phi, ax, az, hx, hz)
+            assert compression == pytest.approx(length0 - math.hypot(px - hx, pz - hz), rel=1e-12, abs=1e-15)
+            # and its lever: -dl/dphi of that distance, the point moving at r (cos(alpha + phi), sin(alpha + phi))
+            d = math.hypot(px - hx, pz - hz)
+            vx, vz = -r * math.cos(alpha + phi), r * math.sin(alpha + phi)
+            assert lever == pytest.approx(-((px - hx) * vx + (pz - hz) * vz) / d, rel=1e-12, abs=1e-15)
 
 
 def test_damper_laws_against_their_definitions():
