@@ -4,7 +4,8 @@ The Chrono runs (validation/chrono/runs/) were made once with Chrono built from 
 needs no Chrono. It checks that the committed outputs are the ones their JSON describes, and
 recomputes trackride's side of every comparison with validation/chrono/compare.py: the agreement
 committed in validation/chrono/results/comparison.json must hold, so that a change to trackride
-that worsens it fails (and one that improves it asks for the results to be written again).
+that moves it, worse or better, by more than the slack fails (an improvement with a message asking
+for the results to be written again by compare.py).
 """
 import gzip
 import hashlib
@@ -12,6 +13,7 @@ import json
 import pathlib
 import sys
 
+import numpy as np
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
@@ -25,9 +27,12 @@ ROWS = RESULTS["rows"]
 #: every committed run (the budget's variants are not compared run by run)
 RUN_NAMES = [n for n in C.available_runs() if not n.startswith("budget_")]
 #: the quantities whose agreement is held, and the slack [fraction] for integrator tolerance
-#: and floating point differences between machines
+#: and floating point differences between machines: each signed relative difference from Chrono
+#: stays within SLACK of its committed value
 HELD = ("driver_rms_30hz_mps2", "driver_rms_mps2", "absorbed_power_w", "driver_peak_mps2", "pitch_rms_deg")
 SLACK = 0.01
+#: what a change that improves the agreement must do: write the committed comparison again
+RECOMPUTE = "python validation/chrono/compare.py --out validation/chrono/results (its README)"
 
 
 def test_every_committed_run_is_in_the_committed_comparison():
@@ -54,15 +59,19 @@ def test_chrono_output_matches_its_record(name):
     assert hashlib.sha256(data).hexdigest() == meta["run"]["csv_sha256"]
     assert meta["build"]["chrono_commit"] == "7689fbc02d12c5419fa6acad8791100fd89979dd"
     assert meta["status"] == "ok"
-    # the speed was held: the pushed COM's mean at its set point to 1e-3 m/s over the constant-speed
-    # phase, and within 1 % of it throughout (the hardest run, the 2-in course at 10 km/h, swings 0.7 %)
-    v = meta["constant_speed"]["vx_mps"]
-    target = meta["options"]["speed_kmh"] / 3.6
-    assert abs(v["mean"] - target) < 1e-3
-    assert v["min"] > 0.99 * target and v["max"] < 1.01 * target
     with gzip.open(CHRONO / "runs" / f"{name}.csv.gz", "rt") as f:
         header = f.readline().strip().split(",")
-    assert {"t_s", "phase", "x_m", "az_drv_mps2", "az_cg_mps2", "pitch_rad"} <= set(header)
+        data = np.loadtxt(f, delimiter=",", usecols=[header.index("phase"), header.index("vx_mps")])
+    assert {"t_s", "phase", "x_m", "vx_mps", "az_drv_mps2", "az_cg_mps2", "pitch_rad"} <= set(header)
+    # the speed was held, read from the logged record itself: over the constant-speed phase (phase 2) the pushed
+    # COM's mean vx_mps at its set point to 1e-4 m/s (the README's figure; the log keeps 4 decimals, so a
+    # constant speed's mean sits up to 5e-5 m/s off it: measured 1.1e-5 to 4.0e-5), and within 1 % of it
+    # throughout (the hardest run, the 2-in course at 10 km/h, swings -0.7 %)
+    vx = data[data[:, 0] == 2, 1]
+    target = meta["options"]["speed_kmh"] / 3.6
+    assert vx.size > 1000, (name, vx.size)
+    assert abs(vx.mean() - target) < 1e-4, (name, vx.mean() - target)
+    assert vx.min() > 0.99 * target and vx.max() < 1.01 * target, (name, vx.min() / target, vx.max() / target)
 
 
 @pytest.mark.parametrize("name", RUN_NAMES)
@@ -74,17 +83,20 @@ def test_agreement_with_chrono_is_held(name):
         for k in C.COMPARED:  # Chrono's side is the committed data, computed the same way
             assert r[f"chrono_{k}"] == pytest.approx(c[f"chrono_{k}"], rel=1e-9), (name, k)
         for k in HELD:
-            assert abs(r[f"rel_{k}"]) <= abs(c[f"rel_{k}"]) + SLACK, (
-                f"{name}, {r['track_model']}: {k} now {100 * r[f'rel_{k}']:+.2f} % from Chrono, committed "
-                f"{100 * c[f'rel_{k}']:+.2f} %")
+            now, was = r[f"rel_{k}"], c[f"rel_{k}"]
+            if abs(now - was) <= SLACK:  # signed: a flip from +82 % to -83 % is a change, not a hold
+                continue
+            where = (f"{name}, {r['track_model']}: {k} now {100 * now:+.2f} % from Chrono, committed "
+                     f"{100 * was:+.2f} %")
+            if abs(now) < abs(was):
+                pytest.fail(f"{where}: the agreement improved; write the committed results again with {RECOMPUTE}")
+            pytest.fail(f"{where}: the agreement worsened by more than the slack, {100 * SLACK:g} %-point")
         # the speed ratio is measured by compare.py, not asserted here (tests assert no wall time)
 
 
 def test_window_metrics_on_a_known_signal():
     # a 2 Hz sine of 1.5 m/s^2 at the driver and the CG, and 0.5 deg of pitch, over a 10 s window
     # after 2 s of lead-in: the definitions give their textbook values
-    import numpy as np
-
     fs = 1000.0
     t = np.arange(0, 12, 1 / fs)
     a = 1.5 * np.sin(2 * np.pi * 2.0 * t)
