@@ -7,6 +7,7 @@ import shlex
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +17,9 @@ import trackride as tr
 from trackride.apps.cli import main
 from trackride.apps.explore.session import SLIDER_KEYS, Explorer, toml_text
 from trackride.apps.report.html import decimate
+
+#: The shipped example station, found from this file (the tests may run from any folder).
+MY_STATION = Path(__file__).resolve().parents[1] / "examples" / "my_station.toml"
 
 
 def test_toml_text_reads_back_equal():
@@ -128,8 +132,8 @@ def test_uploads_are_read_by_trackride_loaders():
     rows = "\n".join(f"{d:.17g},{z:.17g}" for d, z in zip(p.distance_m, p.elevation_m))
     ex.use_terrain_text("distance_m,elevation_m\n" + rows, "my course.csv")
     assert ex.terrain == "file" and np.array_equal(ex.terrains()[0].elevation_m, p.elevation_m)
-    ex.use_plant_text(open("examples/my_station.toml", encoding="utf-8").read(), "mine.toml")
-    assert ex.kind == "station" and ex.name == tr.load_station("examples/my_station.toml").name
+    ex.use_plant_text(MY_STATION.read_text(encoding="utf-8"), "mine.toml")
+    assert ex.kind == "station" and ex.name == tr.load_station(MY_STATION).name
     folder = ex.folder()
     assert folder.is_dir()
     del ex
