@@ -348,6 +348,13 @@ def _damper_from_mapping(table, origin):
             raise ParameterError(f"{where}: force_velocity_table must rise with velocity, strictly in velocity, with "
                                  "the force's sign that of the velocity (a damper only dissipates)",
                                  key="force_velocity_table", value=table["force_velocity_table"])
+        if not np.any((v == 0.0) & (f == 0.0)):
+            # rows of the right sign do not make the curve so: between [-1, -100] and [0.5, 10] the monotone
+            # interpolant is still negative at +0.1 m/s, and below a first row at +0.2 m/s the line beyond is
+            # positive at -0.05 m/s; a monotone curve through the origin takes the velocity's sign everywhere
+            raise ParameterError(f"{where}: force_velocity_table has no row [0.0, 0.0]: the force must pass through "
+                                 "the origin to take the velocity's sign between and beyond the rows (a damper only "
+                                 "dissipates)", key="force_velocity_table", value=table["force_velocity_table"])
         law = TabulatedDamper(tuple(v), tuple(f))
     return TelescopicDamper(points["hull_point_m"], points["arm_point_m"], law)
 
