@@ -288,16 +288,18 @@ def test_a_vehicle_of_inline_bar_entries_with_the_issue_keys_runs_from_the_cli(t
 def test_the_multibody_bar_vehicle_runs_beside_the_lumped_one():
     """The multibody vehicle builds torsion-bar stations (the bar on each arm's joint, telescopic dampers as
     connectors) and rests where the lumped statics put it. With the notes' geometry (the default) its accelerations
-    agree with the lumped exact model's (measured over 5 s: CG, driver, pitch RMS +0.04 / +0.04 / +0.00 %); with
-    the physical geometry they differ by the physics the lumped vehicle leaves out (docs/vehicle.md, the error
-    budget; +0.70 / -2.41 / -2.63 %), a few per cent on these steep arms."""
+    agree with the lumped exact model's (measured over the test's 1.5 s: CG, driver, pitch RMS +0.015 / -0.042 /
+    -0.020 %, held at 0.15 %; over 5 s +0.04 / +0.04 / +0.00 %); with the physical geometry they differ by the
+    physics the lumped vehicle leaves out (docs/vehicle.md, the error budget; over 1.5 s +0.30 / -1.10 / -1.22 %,
+    held at 4 %, which asks only that the difference stays a few per cent; over 5 s +0.70 / -2.41 / -2.63 %)."""
     pytest.importorskip("exudyn")
     v = tr.load_vehicle(Path(__file__).parent / "data" / "torsion-3x2.toml")
     kw = dict(speed_kmh=20, duration_s=1.5, start_m=100, contact="unilateral", stops=False)
     ex = tr.simulate(v, "rms-course-2in", model="exact", lever="mechanism", gravity=True, rtol=1e-9, **kw).summary
-    for geometry, rel in (("notes", 0.01), ("physical", 0.04)):
+    for geometry, rel in (("notes", 0.0015), ("physical", 0.04)):
         mb = tr.simulate(v, "rms-course-2in", model="multibody", geometry=geometry, **kw).summary
         for lab in ("s1", "s3", "s5"):
             assert mb["static_arm_angle_deg"][lab] == pytest.approx(ex["static_arm_angle_deg"][lab], abs=1e-6)
         for key in ("rms_acceleration_mps2", "driver_rms_acceleration_mps2", "rms_pitch_acceleration_radps2"):
             assert mb[key] == pytest.approx(ex[key], rel=rel), (geometry, key)
+

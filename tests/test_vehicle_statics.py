@@ -233,10 +233,13 @@ def test_the_issue_vehicle_rides_as_the_independent_reference():
 
 def test_the_multibody_vehicle_rides_and_rests_as_the_independent_reference():
     """The multibody vehicle (Exudyn; the notes' geometry, its default) on the issue's uneven vehicle against the
-    independent implementation of the notes' equations (tests/reference_vehicle.py), unilateral track, stops on:
-    issue 15's goal, within 2 % RMS and 3 % peak for the CG, driver and pitch, and the statics within 0.005 deg in
-    attitude and 0.05 % in the loads. Measured: within 0.15 % RMS and 0.25 % peak, 3e-8 deg and 3e-8 of the loads
-    (the physical geometry: up to -3.6 % RMS and -10.7 % peak, in pitch)."""
+    independent implementation of the notes' equations (tests/reference_vehicle.py), unilateral track, stops on.
+    Issue 15's goal is 2 % RMS and 3 % peak for the CG, driver and pitch, and the statics within 0.005 deg in
+    attitude and 0.05 % in the loads; the test holds the code at a few times what it achieves, so that a change
+    that costs agreement fails long before the goal does. Measured: RMS +0.15 / +0.02 / -0.03 % (CG, driver,
+    pitch), peaks +0.24 / +0.13 / +0.12 %, the static pitch 2.8e-8 deg off and the loads 3.1e-8 (relative); held
+    at 0.5 % RMS, 0.75 % peak, 1e-7 deg and 1e-7. (The physical geometry: up to -3.6 % RMS and -10.7 % peak, in
+    pitch.)"""
     pytest.importorskip("exudyn")
     import reference_vehicle as rv
 
@@ -248,12 +251,12 @@ def test_the_multibody_vehicle_rides_and_rests_as_the_independent_reference():
     ref = rv.reference_simulate(v, rv.terrain_inputs(v, tr.load_terrain("rms-course-2in"), None, **kw),
                                 kw["duration_s"], 1000.0, contact="unilateral", rtol=1e-9, max_step=np.inf)
     s = ours.summary
-    assert s["static_pitch_deg"] == pytest.approx(math.degrees(ref["statics"]["pitch_rad"]), abs=0.005)
-    np.testing.assert_allclose(list(s["static_track_load_n"].values()), ref["statics"]["track_load_n"], rtol=5e-4)
+    assert s["static_pitch_deg"] == pytest.approx(math.degrees(ref["statics"]["pitch_rad"]), abs=1e-7)
+    np.testing.assert_allclose(list(s["static_track_load_n"].values()), ref["statics"]["track_load_n"], rtol=1e-7)
     for key in ("bounce_acceleration_mps2", "driver_acceleration_mps2", "pitch_acceleration_radps2"):
         a, b = ours[key], ref[key]
-        assert abs(rms(a) - rms(b)) / rms(b) < 0.02, key
-        assert abs(np.max(np.abs(a)) - np.max(np.abs(b))) / np.max(np.abs(b)) < 0.03, key
+        assert abs(rms(a) - rms(b)) / rms(b) < 0.005, key
+        assert abs(np.max(np.abs(a)) - np.max(np.abs(b))) / np.max(np.abs(b)) < 0.0075, key
 
 
 def _multibody_against_reference(table, duration_s=1.5, stops=True):
@@ -284,20 +287,23 @@ def _multibody_against_reference(table, duration_s=1.5, stops=True):
     return out
 
 
-@_generated(lambda: (vehicles(),), max_examples=40 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 3,
+@_generated(lambda: (vehicles(),), max_examples=40 if os.environ.get("HYPOTHESIS_PROFILE") == "dev" else 2,
             deadline=None, derandomize=os.environ.get("HYPOTHESIS_PROFILE") != "dev")
 def test_the_multibody_vehicle_on_generated_uneven_vehicles_agrees_with_the_reference(table):
-    """Issue 15's goal for the multibody vehicle on vehicles as users build them (the generator of the statics
-    test): within 2 % RMS and 3 % peak, statics within 0.005 deg and 0.05 %. Unilateral track, stops on. Measured
-    on 22 random draws within 0.66 % (RMS and peak); on four vehicles whose soft front arms reach the rebound stop,
-    within 0.2 % (3-9 % in the peaks before the notes' geometry took the wheel's height with the lumped kinematics,
-    docs/vehicle.md). CI draws 3 vehicles, the same ones every run (each costs about 15 s);
-    ``HYPOTHESIS_PROFILE=dev`` draws 40 at random."""
+    """The multibody vehicle on vehicles as users build them (the generator of the statics test), unilateral
+    track, stops on. Issue 15's goal is 2 % RMS and 3 % peak, statics within 0.005 deg and 0.05 %; the test holds
+    the code nearer what it achieves. Measured on 22 random draws within 0.66 % (RMS and peak); on four vehicles
+    whose soft front arms reach the rebound stop, within 0.2 % (3-9 % in the peaks before the notes' geometry took
+    the wheel's height with the lumped kinematics, docs/vehicle.md); on the two CI vehicles RMS within 0.09 %,
+    peaks within 0.51 %, the static attitude within 5.0e-7 deg and the loads 4.7e-8. Held at 1 % RMS and 1.5 %
+    peak (1.5 and 2.3 times the worst random draw), 2e-6 deg and 2e-7 (4 times the CI draws'). CI compares two
+    vehicles, the same ones every run (each costs about 15 s on a quiet machine; draws without a rest are drawn
+    again, see below); ``HYPOTHESIS_PROFILE=dev`` compares 40 at random."""
     pytest.importorskip("exudyn")
     d = _multibody_against_reference(table)
     # a draw without a rest compares nothing: rejected, so hypothesis draws on until it has compared max_examples
     # vehicles (it counts only the draws that pass assume), and fails its filtering health check if it cannot
     assume(d is not None)
-    assert d["pitch_deg"] < 0.005 and d["roll_deg"] < 0.005 and d["loads"] < 5e-4, d
+    assert d["pitch_deg"] < 2e-6 and d["roll_deg"] < 2e-6 and d["loads"] < 2e-7, d
     for key in ("bounce_acceleration_mps2", "driver_acceleration_mps2", "pitch_acceleration_radps2"):
-        assert abs(d[key][0]) < 0.02 and abs(d[key][1]) < 0.03, (key, d[key])
+        assert abs(d[key][0]) < 0.01 and abs(d[key][1]) < 0.015, (key, d[key])
