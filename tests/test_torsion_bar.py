@@ -303,3 +303,108 @@ def test_the_multibody_bar_vehicle_runs_beside_the_lumped_one():
         for key in ("rms_acceleration_mps2", "driver_rms_acceleration_mps2", "rms_pitch_acceleration_radps2"):
             assert mb[key] == pytest.approx(ex[key], rel=rel), (geometry, key)
 
+
+# ---- docs/formats.md, torsion-bar stations: each promise of the format held -----------------------------------
+
+def test_the_preload_defaults_to_zero():
+    """`torsion_preload_nm` is optional, default 0: T(phi) = k_theta phi, no moment at full rebound."""
+    st = bar(torsion_preload_nm=None)
+    k = st.torsion_stiffness_nm_per_rad
+    assert st.spring_moment(0.0) == 0.0 and st.spring_moment(0.3) == pytest.approx(k * 0.3, rel=1e-12)
+    eq = st.equilibrium  # the balance with T_0 = 0: k phi = W L sin(alpha + phi)
+    w = st.sprung_mass_kg * st.gravity_mps2
+    assert k * eq.phi_st_rad == pytest.approx(w * st.arm_length_m * math.sin(st.arm_angle_rebound_rad + eq.phi_st_rad),
+                                              rel=1e-12)
+    assert eq.phi_st_rad > bar().equilibrium.phi_st_rad  # without the preload the arm sits deeper in its stroke
+
+
+def _moment_rows(n):
+    deg = np.linspace(0.0, 49.8, n)
+    return [[float(a), float(2.6e3 + 3.79e4 * math.radians(a))] for a in deg]
+
+
+def _velocity_rows(n):
+    return [[0.0, 0.0]] + [[float(x), float(2e4 * x)] for x in np.linspace(0.1, 1.0, n - 1)]
+
+
+@pytest.mark.parametrize("key,rows,limit", [("torsion_moment_table", _moment_rows, 32),
+                                            ("force_velocity_table", _velocity_rows, 16)])
+def test_the_tables_row_limits(key, rows, limit):
+    """docs/formats.md: 2-32 rows for the bar's moment table, 2-16 for the damper's force table."""
+    def station(n):
+        if key == "torsion_moment_table":
+            return bar(torsion_stiffness_nm_per_rad=None, torsion_preload_nm=None, torsion_moment_table=rows(n))
+        return bar(damper={"hull_point_m": [-0.6, 0.2], "arm_point_m": [-0.05, -0.3], key: rows(n)})
+
+    for n in (2, limit):
+        st = station(n)
+        table = st.torsion_moment_table if key == "torsion_moment_table" else st.damper.law.velocities_mps
+        assert len(table) == n
+    for n in (1, limit + 1):
+        with pytest.raises(ParameterError, match=rf"{key}: {n} rows; allowed 2 to {limit}") as info:
+            station(n)
+        assert "\n" not in str(info.value)
+
+
+TABLE = [[-1.0, -3e4], [-0.2, -8e3], [0.0, 0.0], [0.2, 3e3], [1.0, 1.2e4]]
+
+
+def _table_law(rows):
+    return bar(damper={"hull_point_m": [-0.6, 0.2], "arm_point_m": [-0.05, -0.3], "force_velocity_table": rows}
+               ).damper.law
+
+
+def test_a_tabulated_damper_takes_the_velocitys_sign_everywhere():
+    """docs/formats.md: the table's force is of the velocity's sign, so the damper only dissipates: at every
+    rate, between the rows and beyond them; a table whose force does not is refused with its key."""
+    law = _table_law(TABLE)
+    v = np.concatenate([np.linspace(-3.0, 3.0, 601), [-1e-6, 1e-6]])
+    f = np.array([law(0.0, x) for x in v])
+    assert np.all(f * v >= 0.0) and np.all(f[v > 0] > 0) and np.all(f[v < 0] < 0)
+    # tables whose rows keep the sign but whose curve does not: between the rows, or beyond the first
+    for rows in ([[-1.0, -100.0], [0.5, 10.0], [1.0, 100.0]],  # -43 N at 0 m/s, -33 N at +0.1 m/s
+                 [[0.2, 300.0], [1.0, 1000.0]]):  # +125 N at 0 m/s, +81 N at -0.05 m/s
+        with pytest.raises(ParameterError, match="force_velocity_table") as info:
+            _table_law(rows)
+        assert "\n" not in str(info.value)
+
+
+def test_a_tabulated_damper_is_linear_beyond_its_table():
+    """docs/formats.md: PCHIP inside the table, straight lines beyond it with the interpolant's end slopes
+    (SciPy's PchipInterpolator gives the slopes independently)."""
+    from scipy.interpolate import PchipInterpolator
+
+    law = _table_law(TABLE)
+    v, f = np.array(TABLE).T
+    ref = PchipInterpolator(v, f)
+    inside = np.linspace(-1.0, 1.0, 41)
+    np.testing.assert_allclose([law(0.0, x) for x in inside], ref(inside), rtol=1e-12, atol=1e-9)
+    for end, sign in ((v[-1], 1.0), (v[0], -1.0)):
+        slope = float(ref.derivative()(end))
+        for dv in (0.1, 0.5, 2.0):
+            x = end + sign * dv
+            assert law(0.0, x) == pytest.approx(ref(end) + slope * (x - end), rel=1e-12)
+
+
+def test_a_vehicle_entry_takes_its_damper_off_or_overrides_some_of_its_keys(tmp_path):
+    """docs/formats.md, [[vehicle.station]]: `damper = "none"` takes the template's telescopic damper off that
+    entry's stations; a `damper` table overrides only the keys it names, the others are the template's."""
+    template = {**BAR, "damper": {"hull_point_m": [-0.6, 0.2], "arm_point_m": [-0.05, -0.3],
+                                  "compression_damping_ns_per_m": 1.0e4, "extension_damping_ns_per_m": 3.0e4}}
+    from trackride.apps.explore.session import toml_text
+
+    (tmp_path / "bar.toml").write_text(toml_text({"station": template}), encoding="utf-8")
+    (tmp_path / "v.toml").write_text(toml_text({"vehicle": {
+        "name": "dampers", "hull_mass_kg": 21000.0, "pitch_inertia_kgm2": 6.0e4, "roll_inertia_kgm2": 2.5e4,
+        "track_width_m": 3.1, "driver_x_m": 2.0, "driver_y_m": 0.5, "station_file": "bar.toml",
+        "station": [{"x_m": 1.6, "damper": "none"},
+                    {"x_m": 0.0, "damper": {"extension_damping_ns_per_m": 4.5e4}},
+                    {"x_m": -1.6}]}}), encoding="utf-8")
+    by = {p.label: p.station for p in tr.load_vehicle(tmp_path / "v.toml").stations}
+    own = station_from_mapping(template, "template").damper
+    assert by["s1"].damper is None and by["s2"].damper is None
+    for lab in ("s3", "s4"):
+        d = by[lab].damper
+        assert (d.hull_point_m, d.arm_point_m) == (own.hull_point_m, own.arm_point_m)
+        assert (d.law.compression_ns_per_m, d.law.extension_ns_per_m) == (1.0e4, 4.5e4)
+    assert by["s5"].damper == own and by["s6"].damper == own
