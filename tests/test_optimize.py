@@ -116,7 +116,9 @@ def test_a_killed_study_resumes_without_losing_or_repeating_a_trial(tmp_path):
                     continue
             if ostudy is not None:
                 finished, running = counted_trials(ostudy)
-                if len(finished) >= 3 and running:
+                # kill with a trial in flight, once its parameters are stored (Optuna writes them one by one
+                # after creating the trial: killed before that, the retry has no parameters to run again)
+                if len(finished) >= 3 and running and all(len(t.params) == 2 for t in running):
                     break
         assert proc.poll() is None, "the study ended before it could be killed"
     finally:
@@ -138,6 +140,17 @@ def test_a_killed_study_resumes_without_losing_or_repeating_a_trial(tmp_path):
     trials = optuna.load_study(study_name="kill", storage=url).get_trials()
     counted = [t for t in trials if "outcome" in t.user_attrs]
     assert len(counted) == 8  # the budget, exactly
+    # the best design is the best feasible trial's (the highest 6 W speed; the first such trial on a tie), the
+    # preset with that trial's two parameters and nothing else changed
+    exact = pd.read_parquet(out / "results" / "trials.parquet")  # the parameters as stored, to the last bit
+    feasible = exact[exact["outcome"] == "feasible"].sort_values("number")
+    best = feasible.loc[feasible["objective.ride-speed-6w:rms-course-2in"].idxmax()]
+    design = tr.load_station(out / "results" / "best_design.toml")
+    assert (design.charging_pressure_pa, design.damping_ns_per_m) == (best["param.charging_pressure_pa"],
+                                                                        best["param.damping_ns_per_m"])
+    preset = tr.load_station("representative-mbt").replace(charging_pressure_pa=design.charging_pressure_pa,
+                                                           damping_ns_per_m=design.damping_ns_per_m)
+    assert design.replace(name=preset.name) == preset
     for n, t in before.items():  # nothing done before the kill was done again or changed
         assert trials[n].params == t.params and trials[n].user_attrs["objective_values"] == \
             t.user_attrs["objective_values"]
@@ -148,7 +161,6 @@ def test_a_killed_study_resumes_without_losing_or_repeating_a_trial(tmp_path):
         assert points.count(tuple(sorted(t.params.items()))) == 1
     frame = pd.read_csv(out / "results" / "trials.csv")
     assert (frame["outcome"] == "interrupted").sum() == len(cut)
-    assert tr.load_station(out / "results" / "best_design.toml")  # a design the station loader takes
 
 
 def test_a_second_process_joins_the_study_and_shares_its_budget(tmp_path):
@@ -192,20 +204,46 @@ def test_a_second_process_joins_the_study_and_shares_its_budget(tmp_path):
     assert set(pd.read_csv(out / "results" / "trials.csv")["driver"]) == drivers
 
 
+#: The Pareto study's ride-height window [m]: it binds. The preset station rests at -0.327 m with its 1.5 l of gas
+#: and at -0.229 m with 1.0 l (study._ride_height_m), so the study's volumes above about 1.3 l settle below it.
+#: (The volumes stop at 1.6 l: above about 1.75 l the station check refuses them, the slider-crank reaching its
+#: dead point first, and such failed trials would leave the front too few feasible ones to judge.)
+RIDE_HEIGHT_WINDOW_M = (-0.29, 0.0)
+
+
 def test_two_objectives_give_a_pareto_front_of_loadable_designs(tmp_path):
+    lo, hi = RIDE_HEIGHT_WINDOW_M
     study = study_from_mapping({
         "name": "two", "station": "representative-mbt", "algorithm": "nsga2", "trials": 10, "workers": 1, "seed": 1,
-        "parameter": [DAMPING, {"key": "gas_volume_m3", "low": 1.0e-3, "high": 2.5e-3}],
+        "parameter": [DAMPING, {"key": "gas_volume_m3", "low": 1.0e-3, "high": 1.6e-3}],
         "objective": [{"kind": "absorbed-power", "course": COURSE, "speed_kmh": SPEED},
                       {"kind": "peak-strut-force", "course": COURSE, "speed_kmh": SPEED}],
-        "constraint": [{"kind": "ride-height", "min_m": -0.5, "max_m": 0.0}, {"kind": "tensile-track", "max_fraction": 0.05}]})
+        "constraint": [{"kind": "ride-height", "min_m": lo, "max_m": hi}, {"kind": "tensile-track", "max_fraction": 0.05}]})
     run_study(study, tmp_path, progress=False)
     res = tmp_path / "results"
+    objectives = ["objective.absorbed-power:rms-course-2in", "objective.peak-strut-force:rms-course-2in"]
+    trials = pd.read_parquet(res / "trials.parquet")
+    assert len(trials) == 10 and set(trials["outcome"]) == {"feasible", "infeasible"}
+    # the window binds: the trials that settle outside it are infeasible, with its reason and their own height
+    infeasible = trials[trials["outcome"] == "infeasible"]
+    assert len(infeasible) >= 1
+    for _, t in infeasible.iterrows():
+        h = t["metric.ride_height_m"]
+        assert not lo <= h <= hi and t["constraint.1.ride-height"] == pytest.approx(max(lo - h, h - hi))
+        assert t["reason"] == f"static ride height {h:.4g} m outside {lo:g} to {hi:g} m"
+    feasible = trials[trials["outcome"] == "feasible"]
+    assert len(feasible) >= 2 and all(lo <= h <= hi for h in feasible["metric.ride_height_m"])
+    assert (feasible["constraint.1.ride-height"] <= 0).all() and (feasible["reason"] == "").all()
     front = pd.read_csv(res / "pareto.csv")
     assert len(front) >= 1 and (front["outcome"] == "feasible").all()
-    values = front[["objective.absorbed-power:rms-course-2in", "objective.peak-strut-force:rms-course-2in"]].to_numpy()
+    values = front[objectives].to_numpy()
     for a in values:  # no front member dominates another
         assert not any((b <= a).all() and (b < a).any() for b in values)
+    # and every feasible trial off the front is dominated by a member of it (both objectives minimised)
+    off = feasible[~feasible["number"].isin(front["number"])]
+    assert len(off) >= 1  # (so that this check holds something)
+    for number, a in zip(off["number"], off[objectives].to_numpy()):
+        assert any((b <= a).all() and (b < a).any() for b in values), f"trial {number} is left off the front"
     for n in front["number"]:
         st = tr.load_station(res / "pareto" / f"trial_{n}.toml")
         row = front[front["number"] == n].iloc[0]
