@@ -251,6 +251,190 @@ def test_two_objectives_give_a_pareto_front_of_loadable_designs(tmp_path):
     assert (res / "pareto.png").exists() and (res / "importance.png").exists()
 
 
+def _short_courses(folder):
+    """60 m of the rough sections of the 2-in and 4-in RMS courses as CSV courses (the ride-limit traverse of a
+    course that is not a shipped RMS course is its whole profile): light objective runs."""
+    paths = []
+    for name in ("rms-course-2in", "rms-course-4in"):
+        p = load_terrain(name)
+        keep = (p.distance_m >= 100.0) & (p.distance_m <= 160.0)
+        path = folder / f"{name}-60m.csv"
+        path.write_text("distance_m,elevation_m\n" + "\n".join(
+            f"{x - 100.0:.17g},{z:.17g}" for x, z in zip(p.distance_m[keep], p.elevation_m[keep])), encoding="utf-8")
+        paths.append(str(path))
+    return paths
+
+
+def _traverse_signals(station, course, speeds_kmh):
+    """The hull's acceleration [m/s^2], the track force [N] and the static load [N] of plain simulate runs of
+    ``station`` on the ride-limit traverse of ``course`` at each speed."""
+    prof = load_terrain(course)
+    start, dist = _traverse(station, prof, None, None)
+    results = tr.simulate_many([dict(plant=station, terrain=prof, speed_kmh=v, duration_s=dist / (v / 3.6),
+                                     start_m=start, **PHYSICAL_OPTIONS, sample_hz=1000.0) for v in speeds_kmh])
+    return [(r["bounce_acceleration_mps2"], r["track_force_n"], r.summary["static_track_load_n"]) for r in results]
+
+
+def test_the_speed_objectives_their_statuses_and_the_track_load_objective(tmp_path):
+    """docs/optimize.md's objectives other than absorbed power and strut force, against plain simulate runs:
+    `ride-speed-6w` with `combine = "mean"` over two courses, `shock-speed` on a half-round, `rms-track-load`,
+    and the statuses of a limit not reached on the grid (the grid's top speed) and reached at its lowest speed
+    (that speed, `at or below`)."""
+    from trackride.apps.optimize.study import evaluate_design
+
+    two_in, four_in = _short_courses(tmp_path)
+    grid, tol = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0], 0.5
+    study = study_from_mapping({
+        "name": "objectives", "station": "representative-mbt", "trials": 1,
+        "parameter": [{"key": "damping_ns_per_m", "low": 1e5, "high": 4e5}],
+        "objective": [
+            {"kind": "ride-speed-6w", "courses": [two_in, four_in], "combine": "mean", "speeds_kmh": grid, "tol_kmh": tol,
+             "name": "mean"},
+            {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [5.0, 10.0, 15.0, 20.0, 30.0, 40.0],
+             "tol_kmh": tol, "name": "shock"},
+            {"kind": "rms-track-load", "course": two_in, "speed_kmh": 30.0, "name": "track"},
+            {"kind": "ride-speed-6w", "course": two_in, "limit": 1e4, "speeds_kmh": grid, "name": "never"},
+            {"kind": "ride-speed-6w", "course": two_in, "limit": 1e-6, "speeds_kmh": grid, "name": "always"}]})
+    out = evaluate_design(study, {"damping_ns_per_m": 2.5e5})
+    m, (mean, shock, track, never, always) = out["metrics"], out["values"]
+    st = tr.load_station("representative-mbt")
+    # each course's 6 W speed brackets the crossing of plain runs to the search's tolerance, and the objective
+    # is their mean (the lower alone would be `min`'s)
+    speeds = []
+    for course in (two_in, four_in):
+        assert m[f"mean.{course}.status"] == "crossed"
+        v = m[f"mean.{course}.speed_kmh"]
+        below, above = (ride.absorbed_power(a, 1000.0) for a, _, _ in _traverse_signals(st, course, [v - tol, v + tol]))
+        assert below < 6.0 <= above, (course, v, below, above)
+        speeds.append(v)
+    assert abs(speeds[0] - speeds[1]) > 2 * tol and mean == pytest.approx(sum(speeds) / 2, rel=1e-12)
+    # the shock speed: the 30 Hz low-passed peak crosses 2.5 g there
+    assert m["shock.halfround-8in.status"] == "crossed" and shock == m["shock.halfround-8in.speed_kmh"]
+    below, above = (ride.shock_peak_g(a, 1000.0) for a, _, _ in _traverse_signals(st, "halfround-8in",
+                                                                                   [shock - tol, shock + tol]))
+    assert below < 2.5 <= above, (shock, below, above)
+    # the RMS of the track force's deviation from its static load
+    [(_, force, static)] = _traverse_signals(st, two_in, [30.0])
+    assert track == pytest.approx(np.sqrt(np.mean((force - static) ** 2)), rel=1e-9)
+    assert track < 0.5 * np.sqrt(np.mean(force**2))  # (the deviation, not the whole force)
+    # a limit not reached on the grid counts as its top speed, one reached at its lowest speed as that speed
+    assert m[f"never.{two_in}.status"] == "not reached" and never == grid[-1]
+    assert m[f"always.{two_in}.status"] == "at or below" and always == grid[0]
+
+
+def test_a_resumed_or_joining_process_reseeds_its_sampler(tmp_path, monkeypatch):
+    """docs/optimize.md: a new study's sampler is seeded with the study's seed; a resumed or joining process seeds
+    its own from the seed, the trials stored and the process, so it does not replay another run's random numbers
+    (which would propose points already evaluated). Optuna's asks only (TPE's random start-up), no runs."""
+    import shutil
+
+    from trackride.apps.optimize import runner
+
+    study = study_from_mapping({"name": "seeded", "station": "representative-mbt", "algorithm": "tpe", "trials": 100,
+                                "seed": 3, "parameter": [DAMPING, {"key": "gas_volume_m3", "low": 1.0e-3, "high": 1.6e-3}],
+                                "objective": [{"kind": "absorbed-power", "course": COURSE, "speed_kmh": SPEED}]})
+
+    def proposals(db, n=3):
+        """The next ``n`` points this process's sampler proposes from the study in ``db`` (each told a value)."""
+        ostudy = runner.open_study(study, f"sqlite:///{db}")
+        points = []
+        for _ in range(n):
+            trial = ostudy.ask(runner._distributions(study))
+            points.append(tuple(sorted(trial.params.items())))
+            ostudy.tell(trial, [1.0])
+        return points
+
+    first = proposals(tmp_path / "a.db")
+    assert proposals(tmp_path / "b.db") == first  # a new study: its seed, so one worker's study repeats
+    for name in ("c.db", "d.db", "e.db"):
+        shutil.copy(tmp_path / "a.db", tmp_path / name)  # the same stored study, resumed three times
+    resumed = proposals(tmp_path / "a.db")
+    assert not set(resumed) & set(first)  # no replay of the first run's numbers
+    assert proposals(tmp_path / "c.db") == resumed  # the seed, the 3 trials stored and this process: the same
+    monkeypatch.setattr(runner, "DRIVER", "another-host:4242")
+    joined = proposals(tmp_path / "d.db")
+    assert not set(joined) & (set(first) | set(resumed))  # another process at the same point draws its own
+    assert proposals(tmp_path / "e.db", 4)[:3] == joined
+
+
+def test_cmaes_is_told_that_an_infeasible_trial_failed():
+    """CMA-ES has no constraint handling: an infeasible trial is told to it as failed (docs/optimize.md), so it
+    samples elsewhere; the trial still counts, with its outcome, values and reason. TPE is told the values and
+    the constraints."""
+    from optuna.trial import TrialState
+
+    from trackride.apps.optimize.runner import _distributions, _tell
+
+    gas = {"key": "gas_volume_m3", "low": 1.0e-3, "high": 1.6e-3}
+    out = {"values": [3.5], "constraints": [0.02, -1.0], "metrics": {"ride_height_m": -0.31}, "duration_s": 0.1,
+           "reason": "static ride height -0.31 m outside -0.29 to 0 m"}
+    for algorithm, outcome, state in (("cmaes", "infeasible", TrialState.FAIL), ("tpe", "infeasible", TrialState.COMPLETE),
+                                      ("cmaes", "feasible", TrialState.COMPLETE)):
+        study = _damping_study(algorithm=algorithm, parameter=[DAMPING, gas],
+                               constraint=[{"kind": "ride-height", "min_m": -0.29, "max_m": 0.0},
+                                           {"kind": "tensile-track", "max_fraction": 0.05}])
+        ostudy = optuna.create_study(directions=["minimize"])
+        told = _tell(ostudy, ostudy.ask(_distributions(study)), study,
+                     out if outcome == "infeasible" else {**out, "constraints": [-0.01, -1.0], "reason": ""})
+        [t] = ostudy.get_trials()
+        assert (t.state, told["outcome"], t.user_attrs["outcome"]) == (state, outcome, outcome), algorithm
+        assert t.user_attrs["objective_values"] == [3.5] and counted_trials(ostudy)[0] == [t]
+        assert t.values == (None if state == TrialState.FAIL else [3.5])
+        if algorithm == "tpe":
+            assert t.constraints == {"1.ride-height": 0.02, "2.tensile-track": -1.0}  # set_constraint
+
+
+class _Stopped(Exception):
+    """The driver stopping after a stored point (the test's kill)."""
+
+
+def test_the_scipy_path_replays_after_a_kill_and_failed_or_infeasible_points_do_not_stop_it(tmp_path):
+    """docs/optimize.md: the SciPy path stores each point whole once computed and, on a resume, replays its
+    deterministic iteration, reading the stored points back; a failed or infeasible trial never stops the study.
+    The driver is stopped right after its third point is stored, which leaves the storage as a kill during the
+    fourth evaluation does (that point is not stored); the resumed study must be, trial for trial, the study run
+    without a stop, and compute only the points not stored. The pressure range holds designs with no rest inside
+    the stroke (failed) and ride heights on both sides of the window (infeasible)."""
+    from dask.distributed import LocalCluster
+
+    study = study_from_mapping({
+        "name": "replay", "station": "representative-mbt", "algorithm": "scipy", "trials": 8, "workers": 1,
+        "parameter": [{"key": "charging_pressure_pa", "low": 2.0e6, "high": 2.6e7}],
+        "objective": [{"kind": "absorbed-power", "course": _short_courses(tmp_path)[0], "speed_kmh": SPEED}],
+        "constraint": [{"kind": "ride-height", "min_m": -0.30, "max_m": -0.10}]})
+
+    def stored(out):
+        trials = optuna.load_study(study_name="replay", storage=f"sqlite:///{out / 'study.db'}").get_trials()
+        return [(t.params["charging_pressure_pa"], t.user_attrs["outcome"], t.user_attrs["reason"]) for t in trials]
+
+    def stop_after_three(number, told):
+        if number == 2:
+            raise _Stopped
+
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=":0")
+    try:
+        kw = dict(scheduler=cluster.scheduler_address, progress=False, outputs=False)
+        run_study(study, tmp_path / "whole", **kw)
+        with pytest.raises(_Stopped):
+            run_study(study, tmp_path / "cut", on_trial=stop_after_three, **kw)
+        assert len(stored(tmp_path / "cut")) == 3
+        computed = []
+        run_study(study, tmp_path / "cut", on_trial=lambda number, told: computed.append(number), **kw)
+    finally:
+        cluster.close()
+    whole = stored(tmp_path / "whole")
+    assert len(whole) == 8  # the budget, through the failed and infeasible points
+    outcomes = [o for _, o, _ in whole]
+    assert {"feasible", "failed", "infeasible"} <= set(outcomes), outcomes
+    for pressure, outcome, reason in whole:
+        if outcome == "failed":  # no rest inside the stroke: the statics' first line
+            assert reason.startswith("EquilibriumError: ") and "charging_pressure_pa" in reason, reason
+        elif outcome == "infeasible":
+            assert reason.startswith("static ride height ") and reason.endswith(" m outside -0.3 to -0.1 m"), reason
+    assert stored(tmp_path / "cut") == whole  # the same points in the same order, the same outcomes
+    assert computed == [3, 4, 5, 6, 7]  # the three stored points read back, not computed again
+
+
 def test_a_failing_design_is_a_recorded_trial_with_its_reason():
     study = _damping_study(parameter=[{"key": "charging_pressure_pa", "low": 1e5, "high": 2e7}])
     out = evaluate_task(study, {"charging_pressure_pa": 1e5})  # far too soft: no rest inside the stroke
