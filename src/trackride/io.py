@@ -46,7 +46,8 @@ from pathlib import Path
 
 from .errors import ParameterError
 
-__all__ = ["atomic_write_text", "atomic_write_bytes", "atomic_path", "write_table", "replace_folder", "check_output_dir"]
+__all__ = ["atomic_write_text", "atomic_write_bytes", "atomic_path", "write_table", "replace_folder", "check_output_dir",
+           "read_toml_table", "resolve_path"]
 
 _AT_FDCWD = -100
 _RENAME_EXCHANGE = 2
@@ -356,3 +357,24 @@ def read_toml_table(path, table: str, name: str) -> tuple[dict, Path]:
     if set(doc) != {table} or not isinstance(doc[table], dict):
         raise ParameterError(f"{p}: expected exactly one [{table}] table, found {sorted(doc)}")
     return doc[table], p
+
+
+def resolve_path(name, base_dir, names=()):
+    """A path written inside an input file, resolved against the folder ``base_dir`` of that file.
+
+    The one rule of every trackride input file (docs/formats.md, "Paths inside files"): a
+    relative path is relative to the file that names it, never to the working directory.
+    A file there wins; otherwise a name in ``names`` (a preset or shipped profile) stays as
+    it is; anything else becomes ``base_dir / name``, so the loader's "no such file" error
+    names the place it looked. Absolute paths, non-text values and ``base_dir=None`` (a
+    table built in a script, which has no file) are returned unchanged.
+    """
+    if base_dir is None or not isinstance(name, (str, os.PathLike)) or str(name) == "":
+        return name
+    text = str(name)
+    if Path(text).is_absolute():
+        return text
+    candidate = Path(base_dir) / text
+    if candidate.is_file() or text not in names:
+        return str(candidate)
+    return text

@@ -76,7 +76,7 @@ from pathlib import Path
 
 from .._checks import checked_number, is_finite_number
 from ..errors import ParameterError, SimulationError, TerrainError, TrackrideError
-from ..io import check_output_dir, read_toml_table, replace_folder, write_table
+from ..io import check_output_dir, read_toml_table, replace_folder, resolve_path, write_table
 
 __all__ = ["expand", "validate_case", "run_case", "run_cases", "run_sweep", "load_sweep_config", "sweep_time_limit",
            "check_time_limit", "SWEEP_KEYS", "STATUSES", "DEFAULT_TIME_LIMIT_S", "TIME_LIMIT_RANGE_S",
@@ -123,8 +123,20 @@ JOURNAL = "rows.jsonl"
 
 
 def load_sweep_config(path) -> dict:
-    """The [sweep] table of a sweep file."""
-    return read_toml_table(path, "sweep", "sweep config")[0]
+    """The [sweep] table of a sweep file, its ``station``, ``base_station`` and ``terrain`` paths resolved
+    against the file's folder (:func:`trackride.io.resolve_path`)."""
+    from ..params.station import PRESETS
+    from ..terrain.profile import shipped_terrains
+
+    table, p = read_toml_table(path, "sweep", "sweep config")
+    table = dict(table)
+    for key, names in (("station", PRESETS), ("base_station", PRESETS), ("terrain", shipped_terrains())):
+        value = table.get(key)
+        if isinstance(value, list):
+            table[key] = [resolve_path(v, p.parent, names) for v in value]
+        elif isinstance(value, str):
+            table[key] = resolve_path(value, p.parent, names)
+    return table
 
 
 def check_time_limit(value) -> float:
@@ -666,30 +678,37 @@ def _warm_compiled():
 
 
 def _run_cases(todo, journal, rows, done, n_total, scheduler, n_workers, chunk_size, connect_timeout_s,
-               worker_timeout_s, progress, on_row, time_limit_s=None):
-    """Run ``todo`` on Dask in chunks, appending each row to the journal and to ``rows`` as it arrives."""
+               worker_timeout_s, progress, on_row, time_limit_s=None, *, task=None, lost_row=None, desc="sweep"):
+    """Run ``todo`` on Dask in chunks, appending each row to the journal and to ``rows`` as it arrives.
+
+    ``task(chunk, **limit)`` computes a chunk's rows on a worker (default :func:`run_cases`);
+    ``lost_row(case, exc)`` is the row of a case whose task Dask lost (default an "error" row).
+    The uncertainty studies (:mod:`trackride.apps.uq`) run their samples through here, with the same journal.
+    """
     from dask.distributed import as_completed
 
+    task = run_cases if task is None else task
+    lost_row = (lambda case, exc: _status_row(case, "error", exc)) if lost_row is None else lost_row
     client, cluster = _connect(scheduler, n_workers, connect_timeout_s, worker_timeout_s)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_total, initial=len(done), desc="sweep", unit="run")
+        bar = tqdm(total=n_total, initial=len(done), desc=desc, unit="run" if desc == "sweep" else "sample")
     try:
         workers = len(client.scheduler_info().get("workers", {})) or n_workers
         futures = {}
         for chunk in _chunks(todo, chunk_size, workers):
             key = hashlib.sha1("".join(c["case_id"] for c in chunk).encode()).hexdigest()[:16]
             limit = {} if time_limit_s is None else {"time_limit_s": time_limit_s}
-            futures[client.submit(run_cases, chunk, key=f"trackride-cases-{key}", pure=False, **limit)] = chunk
+            futures[client.submit(task, chunk, key=f"trackride-{desc}-{key}", pure=False, **limit)] = chunk
         with journal.open("a", encoding="utf-8") as fh:
             for fut in as_completed(list(futures)):  # bounded: one iteration per submitted chunk
                 chunk = futures[fut]
                 try:
                     chunk_rows = fut.result()
                 except Exception as exc:  # noqa: BLE001 - a task Dask lost (KilledWorker, cancelled)
-                    chunk_rows = [_status_row(case, "error", exc) for case in chunk]
+                    chunk_rows = [lost_row(case, exc) for case in chunk]
                 for row in chunk_rows:
                     if row["case_id"] in done:
                         continue  # a rescheduled duplicate: written once only

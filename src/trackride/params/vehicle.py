@@ -192,10 +192,10 @@ def vehicle_from_mapping(table: dict, origin: str = "vehicle", base_dir: Path | 
         if not name:
             return {}, None
         if name not in templates:
-            path = Path(name)
-            if not path.is_absolute() and base_dir is not None and (base_dir / path).is_file():
-                path = base_dir / path
-            st = load_station(str(path) if path.is_file() else name)
+            from ..io import resolve_path
+            from .station import PRESETS
+
+            st = load_station(resolve_path(name, base_dir, PRESETS))
             templates[name] = ({k: v for k, v in st.to_file_mapping().items() if k not in ("name", "source")}, st.track)
         return templates[name]
 

@@ -59,11 +59,12 @@ def load_study(path) -> dict:
 
 
 def _resolve_file(name: str, base_dir):
-    if base_dir is not None:
-        candidate = Path(base_dir) / name
-        if candidate.is_file():
-            return str(candidate)
-    return name
+    """A plant's file named in the study, relative to the study file (:func:`trackride.io.resolve_path`)."""
+    from ...io import resolve_path
+    from ...params.station import PRESETS
+    from ...params.vehicle import vehicle_preset_names
+
+    return resolve_path(name, base_dir, (*PRESETS, *vehicle_preset_names()))
 
 
 def _plant_tables(table, where, base_dir):
@@ -153,12 +154,15 @@ def _speeds(where, value):
     return sorted(float(v) for v in value)
 
 
-def _courses(where, entry):
-    from ...terrain.profile import load_terrain
+def _courses(where, entry, base_dir=None):
+    """The courses of an entry: shipped names, or CSV paths relative to the study file."""
+    from ...io import resolve_path
+    from ...terrain.profile import load_terrain, shipped_terrains
 
     courses = entry.get("courses", [entry["course"]] if "course" in entry else None)
     if not isinstance(courses, list) or not courses or not all(isinstance(c, str) for c in courses):
         raise _err(where, "courses", courses, "a non-empty list of shipped course names or CSV paths")
+    courses = [resolve_path(c, base_dir, shipped_terrains()) for c in courses]
     for c in courses:
         load_terrain(c)  # its own one-line error
     return courses
@@ -178,14 +182,14 @@ def _no_unknown_keys(where, entry, kind, allowed, allowed_text):
         raise _err(where, unknown[0], entry[unknown[0]], f"unknown key for kind {kind!r}; allowed {allowed_text}")
 
 
-def _objective(i, entry):
+def _objective(i, entry, base_dir=None):
     where = f"[[study.objective]] {i}"
     kind = _entry_kind(where, entry, OBJECTIVES)
     speed_kind = kind in ("ride-speed-6w", "shock-speed")
     allowed = {"kind", "courses", "course", "name"} | ({"speeds_kmh", "tol_kmh", "limit", "combine"} if speed_kind
                                                        else {"speed_kmh"})
     _no_unknown_keys(where, entry, kind, allowed, ", ".join(sorted(allowed)))
-    out = {"kind": kind, "courses": _courses(where, entry), "direction": OBJECTIVES[kind][0],
+    out = {"kind": kind, "courses": _courses(where, entry, base_dir), "direction": OBJECTIVES[kind][0],
            "unit": OBJECTIVES[kind][2]}
     if speed_kind:
         out["speeds_kmh"] = _speeds(where, entry.get("speeds_kmh", list(_DEFAULT_SPEEDS_KMH)))
@@ -262,7 +266,7 @@ def study_from_mapping(table: dict, where: str = "study", base_dir=None) -> dict
     if len(set(names)) != len(names):
         dup = next(n for n in names if names.count(n) > 1)
         raise _err(where, "parameter name", dup, "used twice; give each parameter its own name")
-    objectives = [_objective(i, e) for i, e in enumerate(table.get("objective", []), start=1)]
+    objectives = [_objective(i, e, base_dir) for i, e in enumerate(table.get("objective", []), start=1)]
     if not objectives:
         raise ParameterError(f"{where}: no [[study.objective]]; give at least one (kind, course)")
     if len({o["name"] for o in objectives}) != len(objectives):
