@@ -105,3 +105,21 @@ def test_an_optimiser_study_finds_its_plant_and_courses_beside_it(elsewhere):
     assert study["plant"]["station"]["charging_pressure_pa"] == 12.3e6
     assert study["objectives"][0]["courses"] == [str(elsewhere / "sub" / "course.csv"), "rms-course-2in"]
 
+
+
+def test_a_uq_study_finds_its_plant_and_courses_beside_it(elsewhere):
+    from trackride.apps.uq.study import load_uq_study
+
+    _station_file(elsewhere / "sub")
+    _course_file(elsewhere / "sub")
+    path = elsewhere / "uq.toml"
+    path.write_text('[uq]\nstation = "sub/station_b.toml"\nmethod = "monte-carlo"\nsamples = 4\n'
+                    '[[uq.parameter]]\nkey = "damping_ns_per_m"\ndistribution = "uniform"\nlow = 1e4\nhigh = 4e4\n'
+                    '[[uq.output]]\nkind = "absorbed-power"\ncourse = "sub/course.csv"\nspeed_kmh = 20.0\n'
+                    '[[uq.terrain]]\nkind = "offset"\ncourse = "sub/course.csv"\nmax_offset_m = 10.0\n',
+                    encoding="utf-8")
+    study = load_uq_study(path)
+    assert study["plant"]["station"]["charging_pressure_pa"] == 12.3e6
+    assert study["outputs"][0]["course"] == str(elsewhere / "sub" / "course.csv")
+    (offset,) = [f for f in study["factors"] if f["kind"] == "offset"]
+    assert offset["course"] == str(elsewhere / "sub" / "course.csv")

@@ -477,6 +477,35 @@ def sweep(config, out_dir, scheduler, workers, figures, time_limit_s):
 
 
 
+@main.command(short_help="Uncertainty of ride limits: Monte Carlo, Sobol', Morris, PCE on Dask (resumable).")
+@click.argument("study", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (resumable).")
+@click.option("--workers", type=click.IntRange(1, 256), default=None, help="Worker processes of the local cluster "
+              "(default: the study's workers, else 2).")
+@click.option("--scheduler", default=None, callback=_scheduler_address,
+              help="Address of a running dask.distributed scheduler, e.g. tcp://host:8786 (default: a local cluster).")
+def uq(study, out_dir, workers, scheduler):
+    """Run a [uq] study file (docs/uq.md); writes DIR/results/ (samples, summary.json, figures, report)."""
+    from .uq import run_uq
+
+    _check_out(out_dir)
+    try:
+        summary = run_uq(study, out_dir, scheduler=scheduler, n_workers=workers)
+    except TrackrideError as exc:
+        _fail(exc)
+    click.echo(f"{summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed "
+               f"in {summary['wall_time_s']:.1f} s")
+    for name, res in summary["outputs"].items():
+        s = res.get("statistics", {})
+        if "q05" in s:
+            click.echo(f"{name} [{res['unit']}]: mean {s['mean']['value']:.4g}, 5-95 % {s['q05']['value']:.4g} to "
+                       f"{s['q95']['value']:.4g}")
+        for f, v in res.get("indices", {}).items():
+            click.echo(f"  {f}: S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}], ST {v['ST']:.3f} "
+                       f"[{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
+    click.echo(f"wrote {Path(out_dir) / 'results'}")
+
+
 @main.command(short_help="The interactive ride explorer in the browser.")
 @click.option("--station", default=None, help="Station TOML file or preset [default: representative-mbt].")
 @click.option("--vehicle", default=None, help="Vehicle TOML file or preset (e.g. representative-mbt-vehicle).")

@@ -1,0 +1,249 @@
+"""The outputs of a chunk of samples on the real plant, in batches of :func:`trackride.simulate_many` (on a worker).
+
+Per chunk: every sample's plant is built from the study's tables with its parameter values
+(the optimiser's :func:`~trackride.apps.optimize.study.design_mapping`), its statics are
+solved (a sample whose plant has no rest inside the stroke is a ``"failed"`` row with the
+reason), and its terrain made (an ISO 8608 realisation of its seed; a measured course from
+its start offset). Then all runs of all samples go through ``simulate_many`` together, so
+the compiled engine integrates them in parallel batches.
+
+Ride-limit speeds share one speed grid across the samples: the grid runs of every sample
+are one batch; each sample's lowest grid interval where the metric reaches the limit
+brackets its speed, and the brackets of all samples are refined together, one batched
+run per sample and round (regula falsi on the logarithm of the metric, which grows
+roughly as a power of speed, with a bisection step when one end of the bracket has not
+moved for two rounds), until each bracket is narrower than the output's ``tol_kmh``.
+Unlike :func:`trackride.ride_limit`, the grid intervals below the lowest crossing are not
+searched for narrow bands above the limit. A limit reached at the lowest grid speed gives
+that speed with status ``"at or below"``; one not reached on the grid the top speed with
+status ``"not reached"`` (both censored values, counted in the summary).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+__all__ = ["evaluate_samples", "sample_plant", "MAX_ROUNDS"]
+
+#: Most refinement rounds of a ride-limit bracket (each at least a bisection step every third round).
+MAX_ROUNDS = 24
+
+
+def sample_plant(study, values: dict):
+    """The plant (Station or Vehicle) of one sample: the study's plant with ``values`` ({factor name: value})."""
+    from ..optimize.study import build_plant, design_mapping
+
+    params = [f for f in study["factors"] if f["kind"] == "parameter"]
+    station_params = [f for f in params if f["level"] == "station"]
+    tables = design_mapping({"plant": study["plant"], "parameters": station_params},
+                            {f["name"]: values[f["name"]] for f in station_params})
+    if "vehicle" in tables:
+        vehicle = tables["vehicle"]
+        vehicle["name"] = study["plant"]["vehicle"].get("name", "vehicle") + "-uq"
+        for f in params:
+            if f["level"] != "vehicle":
+                continue
+            v = float(values[f["name"]])
+            if f["key"] == "cg_shift_m":  # the CG forward by v: every station and the driver v further aft of it
+                for entry in vehicle["station"]:
+                    entry["x_m"] = entry["x_m"] - v
+                vehicle["driver_x_m"] = vehicle["driver_x_m"] - v
+            else:
+                vehicle[f["key"]] = v
+    else:
+        tables["station"]["name"] = study["plant"]["station"].get("name", "station") + "-uq"
+    return build_plant(tables)
+
+
+def _terrains(study, plant, values):
+    """{course: (left profile, right profile or None, start offset [m], offset range [m])} of one sample."""
+    from ...terrain.profile import iso8608, load_terrain
+    from ...terrain.two_track import iso8608_two_track
+
+    out = {}
+    for f in study["factors"]:
+        if f["kind"] == "iso8608":
+            seed = int(values[f["name"]])
+            if hasattr(plant, "stations"):
+                left, right = iso8608_two_track(f["class"], f["length_m"], plant.track_width_m, seed=seed,
+                                                coherence=f["coherence"])
+            else:
+                left, right = iso8608(f["class"], f["length_m"], lead_in_m=f["lead_in_m"], seed=seed), None
+            out[f["course"]] = (left, right, 0.0, 0.0)
+        elif f["kind"] == "offset":
+            out[f["course"]] = (load_terrain(f["course"]), None, float(values[f["name"]]), f["max_offset_m"])
+    for o in study["outputs"]:
+        if o["course"] not in out:
+            out[o["course"]] = (load_terrain(o["course"]), None, 0.0, 0.0)
+    return out
+
+
+def _case(plant, terrain, speed_kmh, options):
+    """The ride traverse of one course at one speed as ``simulate_many`` keywords (the ride limits' traverse,
+    moved by the sample's start offset and shortened by the offset's range, so every sample covers as much)."""
+    from ...analysis.ride_limit import _traverse
+
+    left, right, offset, span = terrain
+    start, dist = _traverse(plant, left, None, None)
+    case = dict(plant=plant, terrain=left, speed_kmh=speed_kmh, duration_s=(dist - span) / (speed_kmh / 3.6),
+                start_m=start + offset, **options)
+    if right is not None:
+        case["terrain_right"] = right
+    return case
+
+
+def _metrics(result, plant, sample_hz):
+    from ...analysis import ride
+    from ...analysis.ride_limit import _ride_signal
+    from ..optimize.study import _run_metrics
+
+    m = _run_metrics(result, plant, sample_hz)
+    m["driver_rms_mps2"] = float(ride.weighted_rms(_ride_signal(result), sample_hz, "Wk"))
+    return m
+
+
+_FIELD = {"ride-speed-6w": "absorbed_power_w", "shock-speed": "shock_peak_g", "absorbed-power": "absorbed_power_w",
+          "driver-rms": "driver_rms_mps2", "bump-stop-time": "bump_stop_s"}
+
+
+def _run_all(jobs, options):
+    """Metrics of runs ``jobs`` [(plant, terrain, speed)] in one ``simulate_many`` batch: a dict or an exception each."""
+    from ...solvers.batch import simulate_many
+    from ...solvers.simulate import SeriesRangeWarning
+
+    cases, out = [], [None] * len(jobs)
+    for i, (plant, terrain, v) in enumerate(jobs):
+        try:
+            cases.append((i, _case(plant, terrain, v, options)))
+        except Exception as exc:  # noqa: BLE001 - this run's error, kept with its sample
+            out[i] = exc
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SeriesRangeWarning)
+        results = simulate_many([c for _, c in cases]) if cases else []
+    for (i, _), r in zip(cases, results):
+        try:
+            out[i] = r if isinstance(r, Exception) else _metrics(r, jobs[i][0], options["sample_hz"])
+        except Exception as exc:  # noqa: BLE001
+            out[i] = exc
+    return out
+
+
+def _one_line(exc):
+    lines = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {lines[0] if lines else ''}"
+
+
+def _interp_log(a, fa, b, fb, limit):
+    """The speed where log f reaches log limit on the line through (a, log fa), (b, log fb) (linear if f <= 0)."""
+    if fa > 0 and fb > 0 and limit > 0:
+        fa, fb, limit = math.log(fa), math.log(fb), math.log(limit)
+    if fb == fa:
+        return 0.5 * (a + b)
+    return a + (limit - fa) * (b - a) / (fb - fa)
+
+
+def evaluate_samples(study, samples):
+    """Rows of ``samples`` (dicts with ``case_id``, ``index``, ``values``): each sample's outputs, status and reason.
+
+    A row's ``status`` is ``"complete"`` (every output computed), ``"failed"`` (statics or a
+    run failed; ``message`` says which and why, the outputs that were computed are kept).
+    Never raises for one sample's failure.
+    """
+    options = dict(study["options"])
+    lever = options.get("lever", "mechanism")
+    rows, live = [], []
+    for s in samples:
+        row = {"case_id": s["case_id"], "index": s["index"], **{f"x.{k}": v for k, v in s["values"].items()},
+               "status": "complete", "message": ""}
+        rows.append(row)
+        try:
+            plant = sample_plant(study, s["values"])
+            plant.equilibrium_for(lever)  # statics: no rest inside the stroke raises here, with its reason
+            terrains = _terrains(study, plant, s["values"])
+        except Exception as exc:  # noqa: BLE001 - the sample's failure, recorded
+            row.update(status="failed", message=f"statics/build: {_one_line(exc)}")
+            for o in study["outputs"]:
+                row[o["name"]] = math.nan
+            continue
+        live.append((row, plant, terrains))
+
+    def fail(row, name, exc):
+        row[name] = math.nan
+        if row["status"] == "complete":
+            row.update(status="failed", message=f"{name}: {_one_line(exc)}")
+
+    # fixed-speed outputs and the grids of the searches: one batch
+    jobs, where = [], []
+    for k, (row, plant, terrains) in enumerate(live):
+        for o in study["outputs"]:
+            speeds = o["speeds_kmh"] if "speeds_kmh" in o else [o["speed_kmh"]]
+            for v in speeds:
+                jobs.append((plant, terrains[o["course"]], v))
+                where.append((k, o["name"], v))
+    metrics = _run_all(jobs, options)
+    grid = {}
+    for (k, name, v), m in zip(where, metrics):
+        grid.setdefault((k, name), {})[v] = m
+    brackets = {}  # (k, name) -> [a, fa, b, fb, stale_a, stale_b, points]
+    for k, (row, plant, terrains) in enumerate(live):
+        for o in study["outputs"]:
+            pts = grid[(k, o["name"])]
+            bad = next((m for m in pts.values() if isinstance(m, Exception)), None)
+            if bad is not None:
+                fail(row, o["name"], bad)
+                continue
+            field = _FIELD[o["kind"]]
+            if "speed_kmh" in o:
+                row[o["name"]] = pts[o["speed_kmh"]][field]
+                continue
+            f = [(v, pts[v][field]) for v in o["speeds_kmh"]]
+            row[f"{o['name']}.runs"] = len(f)
+            if f[0][1] >= o["limit"]:
+                row[o["name"]], row[f"{o['name']}.status"] = f[0][0], "at or below"
+                continue
+            cross = next((i for i, (_, y) in enumerate(f) if y >= o["limit"]), None)
+            if cross is None:
+                row[o["name"]], row[f"{o['name']}.status"] = f[-1][0], "not reached"
+                continue
+            (a, fa), (b, fb) = f[cross - 1], f[cross]
+            brackets[(k, o["name"])] = [a, fa, b, fb, 0, 0, o]
+    for _ in range(MAX_ROUNDS):  # bounded: each round narrows every open bracket
+        open_ = {key: br for key, br in brackets.items() if br[2] - br[0] > br[6]["tol_kmh"]}
+        if not open_:
+            break
+        jobs, keys = [], []
+        for key, (a, fa, b, fb, sa, sb, o) in open_.items():
+            w = b - a
+            v = 0.5 * (a + b) if max(sa, sb) >= 2 else min(max(_interp_log(a, fa, b, fb, o["limit"]), a + 0.02 * w),
+                                                           b - 0.02 * w)
+            jobs.append((live[key[0]][1], live[key[0]][2][o["course"]], v))
+            keys.append((key, v))
+        for (key, v), m in zip(keys, _run_all(jobs, options)):
+            br = brackets[key]
+            row = live[key[0]][0]
+            row[f"{key[1]}.runs"] += 1
+            if isinstance(m, Exception):
+                fail(row, key[1], m)
+                del brackets[key]
+                continue
+            y = m[_FIELD[br[6]["kind"]]]
+            if y >= br[6]["limit"]:
+                br[2], br[3], br[4], br[5] = v, y, br[4] + 1, 0
+            else:
+                br[0], br[1], br[4], br[5] = v, y, 0, br[5] + 1
+    for (k, name), (a, fa, b, fb, _, _, o) in brackets.items():
+        row = live[k][0]
+        row[name] = float(min(max(_interp_log(a, fa, b, fb, o["limit"]), a), b))
+        row[f"{name}.status"] = "crossed" if b - a <= o["tol_kmh"] else f"bracket {b - a:.3g} km/h wide"
+    n_fixed = sum(1 for o in study["outputs"] if "speed_kmh" in o)
+    for row, _, _ in live:
+        row["runs"] = n_fixed + sum(row.get(f"{o['name']}.runs", 0) for o in study["outputs"])
+    for row in rows:
+        row.setdefault("runs", 0)
+        for k, v in list(row.items()):
+            if isinstance(v, np.generic):
+                row[k] = v.item()
+    return rows

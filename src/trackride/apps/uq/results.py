@@ -1,0 +1,266 @@
+"""The results of an uncertainty study: tables, ``summary.json``, figures and the report (docs/uq.md).
+
+``DIR/results/`` holds ``samples.csv`` and ``samples.parquet`` (one row per sample: its
+factor values ``x.<name>``, outputs, status, reason, runs), ``summary.json`` (per output:
+mean, sd, 5/50/95 % quantiles with bootstrap intervals; indices with intervals; censored
+and failed counts; the failure-bias statement; for ``pce`` the surrogate's held-out error),
+``distributions.png``, ``indices.png``, ``convergence.png``, ``report.md`` and ``report.html``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from . import methods
+
+__all__ = ["analyse", "write_results"]
+
+
+def _output_values(rows, name):
+    return np.array([r.get(name, math.nan) if isinstance(r.get(name), (int, float)) else math.nan for r in rows], float)
+
+
+def _convergence_sizes(n, lo):
+    sizes = sorted({int(round(v)) for v in np.geomspace(max(lo, 2), n, 8)})
+    return [s for s in sizes if s >= max(lo, 2)]
+
+
+def analyse(study, plan, rows) -> dict:
+    """The summary of a study's rows (in design order): statistics, indices, convergence, failures."""
+    factors, method = study["factors"], study["method"]
+    boot, conf, seed = study["bootstrap"], study["confidence"], study["seed"]
+    d = len(factors)
+    complete_rows = len(rows) == len(plan["u"])
+    status = np.array([r.get("status") for r in rows])
+    values = np.array([[r.get(f"x.{f['name']}", math.nan) for f in factors] for r in rows], float)
+    failed = status != "complete"
+    summary = {"study": study["name"], "method": method, "samples": study["samples"], "rows": len(rows),
+               "factors": [{k: v for k, v in f.items() if k not in ("targets",)} for f in factors],
+               "runs": int(sum(r.get("runs", 0) for r in rows)), "failures": methods.failure_bias(factors, values, failed),
+               "failure_reasons": sorted({r.get("message", "") for r in rows if r.get("status") != "complete"})[:20],
+               "confidence": conf, "outputs": {}}
+    if not complete_rows:
+        summary["note"] = f"only {len(rows)} of {len(plan['u'])} samples have rows"
+    role = np.array(plan["role"][: len(rows)])
+    for o in study["outputs"]:
+        name = o["name"]
+        y = _output_values(rows, name)
+        res = {"kind": o["kind"], "course": o["course"], "unit": o["unit"], "failed": int(np.sum(~np.isfinite(y)))}
+        st = [r.get(f"{name}.status") for r in rows]
+        censored = {s: st.count(s) for s in ("at or below", "not reached") if s in st}
+        if censored:
+            res["censored"] = censored
+            res["censored_note"] = ("speeds at or below the lowest grid speed, or not reached up to the top one, are "
+                                    "recorded as that grid speed: widen speeds_kmh until these counts are zero")
+        if method == "sobol":
+            base = methods.saltelli_base_rows(len(y), d)
+            res["statistics"] = methods.statistics(y[base], bootstrap=boot, confidence=conf, seed=seed)
+            res["statistics_of"] = "the A and B matrices of the Saltelli design (independent draws)"
+            if complete_rows and np.all(np.isfinite(y)):
+                res["indices"] = methods.sobol_indices(factors, y, bootstrap=boot, confidence=conf, seed=seed)
+                n_base = len(y) // (d + 2)
+                sizes = [2 ** k for k in range(3, int(math.log2(n_base)) + 1)]
+                res["convergence"] = {"n": sizes, "indices": [methods.sobol_indices(
+                    factors, y, bootstrap=min(boot, 100), confidence=conf, seed=seed, base_samples=n) for n in sizes],
+                    "runs_per_n": d + 2}
+            else:
+                res["indices_note"] = (f"{res['failed']} samples have no value: Saltelli's estimators need every "
+                                       "sample, so no indices (see the failures)")
+        elif method == "morris":
+            res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
+            res["statistics_of"] = "all trajectory points (not a random sample of the inputs: indicative only)"
+            if complete_rows and np.all(np.isfinite(y)):
+                res["morris"] = methods.morris_indices(factors, plan["u"], y, bootstrap=boot, confidence=conf,
+                                                       seed=seed, levels=study["levels"])
+            else:
+                res["indices_note"] = f"{res['failed']} samples have no value: Morris's trajectories are broken"
+        elif method == "pce":
+            ok = np.isfinite(y)
+            tr, ho = (role == "train") & ok, (role == "holdout") & ok
+            res["statistics_real_runs"] = methods.statistics(y[ok], bootstrap=boot, confidence=conf, seed=seed)
+            fit = methods.fit_pce(factors, study["order"], values[tr], y[tr], values[ho], y[ho],
+                                  bootstrap=min(boot, 200), confidence=conf, seed=seed)
+            res["statistics"], res["indices"], res["holdout"] = fit["statistics"], fit["indices"], fit["holdout"]
+            res["statistics_of"] = f"the surrogate (order {study['order']}) under the factors' distributions"
+            res["surrogate"] = {"order": study["order"], "terms": len(fit["pce"].coefficients),
+                                "training_runs": int(tr.sum()), "held_out_runs": int(ho.sum()),
+                                "bootstrap_fits": fit["bootstrap_fits"]}
+            yt = y[tr]
+            sizes = _convergence_sizes(len(yt), 2 * len(fit["pce"].coefficients))
+            conv = []
+            for n in sizes:
+                p = fit["pce"].refit(np.arange(n), yt[:n])
+                s1, stt = p.indices()
+                conv.append({f["name"]: {"S1": float(s1[j]), "ST": float(stt[j])} for j, f in enumerate(factors)})
+            res["convergence"] = {"n": sizes, "indices": conv, "runs_per_n": 1}
+        else:
+            res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
+            res["statistics_of"] = f"{study['sampler']} Monte Carlo sample"
+        finite = y[np.isfinite(y)]
+        sizes = _convergence_sizes(len(finite), 8)
+        res["mean_convergence"] = {"n": sizes, "mean": [float(np.mean(finite[:n])) for n in sizes],
+                                   "sd": [float(np.std(finite[:n], ddof=1)) for n in sizes]}
+        summary["outputs"][name] = res
+    return summary
+
+
+def _figures(study, rows, summary, folder):
+    from ..report import figures
+
+    outs = study["outputs"]
+    written = []
+    fig, axes = figures.subplots(len(outs), 2, figsize=(9, 3.0 * len(outs)), squeeze=False)
+    for i, o in enumerate(outs):
+        y = _output_values(rows, o["name"])
+        y = np.sort(y[np.isfinite(y)])
+        ax, ax2 = axes[i]
+        if len(y):
+            ax.hist(y, bins=min(40, max(5, len(y) // 10)), color="#1f77b4", alpha=0.8)
+            ax2.plot(y, np.arange(1, len(y) + 1) / len(y), color="#1f77b4", lw=1.2)
+            s = summary["outputs"][o["name"]].get("statistics", {})
+            for q in ("q05", "q50", "q95"):
+                if q in s:
+                    ax2.axvline(s[q]["value"], color="k", lw=0.7, ls="--")
+        for a in (ax, ax2):
+            a.set_xlabel(f"{o['name']} [{o['unit']}]")
+            a.grid(alpha=0.3)
+        ax.set_ylabel("samples")
+        ax2.set_ylabel("cumulative share")
+    written.append(figures.save(fig, folder / "distributions.png"))
+    with_indices = [o for o in outs if "indices" in summary["outputs"][o["name"]] or "morris" in summary["outputs"][o["name"]]]
+    if with_indices:
+        names = [f["name"] for f in study["factors"]]
+        fig, axes = figures.subplots(len(with_indices), 1, figsize=(max(6, 0.9 * len(names) + 2), 3.2 * len(with_indices)),
+                                     squeeze=False)
+        for ax, o in zip(axes[:, 0], with_indices):
+            res = summary["outputs"][o["name"]]
+            x = np.arange(len(names))
+            if "indices" in res:
+                for k, (key, color) in enumerate((("S1", "#1f77b4"), ("ST", "#d62728"))):
+                    v = np.array([res["indices"][n][key] for n in names])
+                    lo = np.array([res["indices"][n][f"{key}_low"] for n in names])
+                    hi = np.array([res["indices"][n][f"{key}_high"] for n in names])
+                    ax.bar(x + (k - 0.5) * 0.38, v, 0.38, yerr=[np.maximum(v - lo, 0), np.maximum(hi - v, 0)],
+                           capsize=3, color=color, label="first order" if key == "S1" else "total")
+                ax.set_ylabel("Sobol' index")
+            else:
+                v = np.array([res["morris"][n]["mu_star"] for n in names])
+                lo = np.array([res["morris"][n]["mu_star_low"] for n in names])
+                hi = np.array([res["morris"][n]["mu_star_high"] for n in names])
+                ax.bar(x, v, 0.6, yerr=[np.maximum(v - lo, 0), np.maximum(hi - v, 0)], capsize=3, label="mu*")
+                ax.set_ylabel(f"mu* [{o['unit']}]")
+            ax.set_xticks(x, names, rotation=20, ha="right", fontsize=8)
+            ax.set_title(o["name"], fontsize=9)
+            ax.legend(fontsize=8)
+            ax.grid(alpha=0.3, axis="y")
+        written.append(figures.save(fig, folder / "indices.png"))
+    fig, axes = figures.subplots(len(outs), 2, figsize=(9, 3.0 * len(outs)), squeeze=False)
+    for i, o in enumerate(outs):
+        res = summary["outputs"][o["name"]]
+        ax, ax2 = axes[i]
+        mc = res["mean_convergence"]
+        if mc["n"]:
+            ax.semilogx(mc["n"], mc["mean"], marker="o", ms=3)
+        ax.set_xlabel("samples")
+        ax.set_ylabel(f"mean [{o['unit']}]")
+        ax.grid(alpha=0.3)
+        conv = res.get("convergence")
+        if conv and conv["n"]:
+            runs = [n * conv["runs_per_n"] for n in conv["n"]]
+            for f in study["factors"]:
+                ax2.semilogx(runs, [c[f["name"]]["S1"] for c in conv["indices"]], marker="o", ms=3, label=f"S1 {f['name']}")
+                ax2.semilogx(runs, [c[f["name"]]["ST"] for c in conv["indices"]], ls="--", lw=0.8)
+            ax2.set_xlabel("real runs of the estimate")
+            ax2.set_ylabel("index (S1 solid, ST dashed)")
+            ax2.legend(fontsize=6)
+        else:
+            ax2.set_axis_off()
+        ax2.grid(alpha=0.3)
+    written.append(figures.save(fig, folder / "convergence.png"))
+    return written
+
+
+def _fmt(s):
+    return f"{s['value']:.4g} [{s['low']:.4g}, {s['high']:.4g}]" if s else "-"
+
+
+def _report_text(study, summary):
+    conf = f"{100 * summary['confidence']:g} %"
+    lines = [f"# Uncertainty study: {study['name']}", "",
+             f"Method **{study['method']}**, {summary['rows']} samples, {summary['runs']} real runs, "
+             f"{summary['failures']['n_failed']} failed. Every sample is a row of [samples.csv](samples.csv).", "",
+             f"Failures: {summary['failures']['statement']}", "", "## Factors", "",
+             "| factor | distribution |", "|---|---|"]
+    for f in study["factors"]:
+        spec = ", ".join(f"{k} = {v}" for k, v in f.items() if k in ("mean", "sd", "low", "high", "mode", "truncate",
+                                                                      "class", "course"))
+        lines.append(f"| {f['name']} | {f['distribution']} {spec} |")
+    lines += ["", f"## Outputs (value [{conf} bootstrap interval])", "",
+              "| output | mean | sd | 5 % | 50 % | 95 % | failed | censored |", "|---|---|---|---|---|---|---|---|"]
+    for name, res in summary["outputs"].items():
+        s = res.get("statistics", {})
+        lines.append(f"| {name} [{res['unit']}] | " + " | ".join(_fmt(s.get(k)) for k in ("mean", "sd", "q05", "q50", "q95"))
+                     + f" | {res['failed']} | {res.get('censored', {}) or '-'} |")
+    for name, res in summary["outputs"].items():
+        lines += ["", f"### {name}", "", f"Statistics of {res.get('statistics_of', '-')}."]
+        if "holdout" in res:
+            h = res["holdout"]
+            lines.append(f"Surrogate: {res['surrogate']['terms']} terms fitted to {res['surrogate']['training_runs']} "
+                         f"runs; on {h['n']} held-out real runs RMSE {h['rmse']:.4g} {res['unit']} "
+                         f"({100 * h['rmse_over_sd']:.3g} % of their sd), largest error {h['max_abs_error']:.4g}, "
+                         f"Q2 = {h['q2']:.4f}.")
+        if "indices" in res:
+            lines += ["", "| factor | S1 | ST |", "|---|---|---|"]
+            for f, v in res["indices"].items():
+                lines.append(f"| {f} | {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}] | "
+                             f"{v['ST']:.3f} [{v['ST_low']:.3f}, {v['ST_high']:.3f}] |")
+        if "morris" in res:
+            lines += ["", "| factor | mu* | sigma |", "|---|---|---|"]
+            for f, v in res["morris"].items():
+                lines.append(f"| {f} | {v['mu_star']:.4g} [{v['mu_star_low']:.4g}, {v['mu_star_high']:.4g}] | "
+                             f"{v['sigma']:.4g} |")
+        for key in ("indices_note", "censored_note"):
+            if key in res:
+                lines += ["", res[key]]
+    lines += ["", "![distributions](distributions.png)"]
+    if any("indices" in r or "morris" in r for r in summary["outputs"].values()):
+        lines += ["", "![indices](indices.png)"]
+    lines += ["", "![convergence](convergence.png)"]
+    return "\n".join(lines) + "\n"
+
+
+def write_results(study, plan, rows, folder, *, wall_s=None, resumed=0, figures=True, report=True) -> dict:
+    """Analyse the rows and write the results folder (module docstring) in one atomic step; returns the summary."""
+    import pandas as pd
+
+    from ...io import atomic_write_text, replace_folder, write_table
+    from ..sweep import _table_columns
+
+    summary = analyse(study, plan, rows)
+    summary["wall_time_s"] = wall_s
+    summary["resumed_samples"] = resumed
+    frame = pd.DataFrame(_table_columns(rows))
+
+    def write(tmp: Path):
+        for name in ("samples.csv", "samples.parquet"):
+            write_table(frame, tmp / name)
+        atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2, default=float, allow_nan=True) + "\n")
+        if figures:
+            _figures(study, rows, summary, tmp)
+        if report:
+            from ..report.html import write_html_report
+
+            text = _report_text(study, summary)
+            atomic_write_text(tmp / "report.md", text)
+            write_html_report(tmp, text, title=f"trackride uq: {study['name']}",
+                              inputs={"method": study["method"], "samples": study["samples"], "seed": study["seed"],
+                                      "factors": [f["name"] for f in study["factors"]],
+                                      "outputs": [o["name"] for o in study["outputs"]], "command": "trackride uq"})
+
+    replace_folder(folder, write, owned=("samples.csv", "samples.parquet", "summary.json", "distributions.png",
+                                         "indices.png", "convergence.png", "report.md", "report.html"))
+    return summary

@@ -1,0 +1,236 @@
+"""Uncertainty studies (trackride.apps.uq): the estimators on a closed-form function, the runner's journal,
+seeds, a separate dask scheduler, and the one-line errors of a bad study."""
+
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from trackride.apps.uq import run_uq, uq_study_from_mapping
+from trackride.apps.uq.study import make_factor
+from trackride.errors import ParameterError, TerrainError
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+TRACKRIDE = [sys.executable, "-m", "trackride.apps.cli"]
+
+# Ishigami function, a = 7, b = 0.1, x_i ~ U(-pi, pi) (Ishigami & Homma 1990; the indices in closed form as in
+# Saltelli et al., Global Sensitivity Analysis: The Primer, 2008, Sect. 4.5 / Sobol' & Levitan 1999):
+# V1 = (1 + b pi^4 / 5)^2 / 2, V2 = a^2 / 8, V13 = 8 b^2 pi^8 / 225, V = V1 + V2 + V13.
+A_ISH, B_ISH = 7.0, 0.1
+_V1 = 0.5 * (1 + B_ISH * math.pi ** 4 / 5) ** 2
+_V2 = A_ISH ** 2 / 8
+_V13 = 8 * B_ISH ** 2 * math.pi ** 8 / 225
+_V = _V1 + _V2 + _V13
+ISHIGAMI_S1 = {"x1": _V1 / _V, "x2": _V2 / _V, "x3": 0.0}
+ISHIGAMI_ST = {"x1": (_V1 + _V13) / _V, "x2": _V2 / _V, "x3": _V13 / _V}
+
+
+def ishigami_plant(study, samples):
+    """The stub plant of the Ishigami test (the only stub of the uq tests): y of each sample's x1, x2, x3."""
+    rows = []
+    for s in samples:
+        x = s["values"]
+        y = math.sin(x["x1"]) + A_ISH * math.sin(x["x2"]) ** 2 + B_ISH * x["x3"] ** 4 * math.sin(x["x1"])
+        rows.append({"case_id": s["case_id"], "index": s["index"], **{f"x.{k}": v for k, v in x.items()},
+                     "status": "complete", "message": "", "ishigami": y, "runs": 1})
+    return rows
+
+
+def _station_study(**over):
+    table = {"station": "representative-mbt", "method": "monte-carlo", "samples": 6, "seed": 3, "workers": 1,
+             "options": {"model": "state-space", "contact": "bilateral", "sample_hz": 500.0},
+             "parameter": [{"key": "damping_ns_per_m", "distribution": "normal", "mean": 2.5e5, "sd": 1.0e4},
+                           {"key": "charging_pressure_pa", "distribution": "uniform", "low": 11.0e6, "high": 12.0e6}],
+             "terrain": [{"kind": "offset", "course": "rms-course-1in", "max_offset_m": 50.0}],
+             "output": [{"kind": "absorbed-power", "course": "rms-course-1in", "speed_kmh": 40.0}]}
+    table.update(over)
+    return table
+
+
+def _ishigami_study(method, samples, **over):
+    study = uq_study_from_mapping({**_station_study(), "method": method, "samples": samples, "terrain": [], **over})
+    study["factors"] = [{**make_factor(n, "uniform", low=-math.pi, high=math.pi), "kind": "parameter"}
+                        for n in ("x1", "x2", "x3")]
+    study["outputs"] = [{"name": "ishigami", "kind": "ishigami", "course": "-", "unit": "-"}]
+    return study
+
+
+def test_sobol_indices_of_the_ishigami_function_match_the_closed_form(tmp_path):
+    summary = run_uq(_ishigami_study("sobol", 2048, bootstrap=200), tmp_path / "out", evaluate=ishigami_plant,
+                     n_workers=1, progress=False)
+    res = summary["outputs"]["ishigami"]
+    for name in ("x1", "x2", "x3"):
+        got = res["indices"][name]
+        for key, exact in (("S1", ISHIGAMI_S1[name]), ("ST", ISHIGAMI_ST[name])):
+            half = 0.5 * (got[f"{key}_high"] - got[f"{key}_low"])
+            # the estimate within its own bootstrap interval (plus 0.01 for the interval's own error) of the exact value
+            assert abs(got[key] - exact) <= half + 0.01, (name, key, got, exact)
+            assert half < 0.1  # an interval that says something
+    # the statistics of the A and B matrices: E[y] = a / 2 exactly
+    mean = res["statistics"]["mean"]
+    assert mean["low"] < A_ISH / 2 < mean["high"]
+    results = tmp_path / "out" / "results"
+    for name in ("samples.csv", "samples.parquet", "summary.json", "report.md", "report.html", "indices.png",
+                 "convergence.png", "distributions.png"):
+        assert (results / name).is_file(), name
+    assert len(pd.read_parquet(results / "samples.parquet")) == 2048 * 5
+
+
+def test_pce_of_the_ishigami_function_states_its_held_out_error_and_matches_the_closed_form(tmp_path):
+    summary = run_uq(_ishigami_study("pce", 900, order=8, bootstrap=50), tmp_path / "out", evaluate=ishigami_plant,
+                     n_workers=1, progress=False)
+    res = summary["outputs"]["ishigami"]
+    assert res["holdout"]["n"] == 180 and res["surrogate"]["training_runs"] == 720
+    assert res["holdout"]["q2"] > 0.98  # the surrogate predicts runs it was not fitted to
+    for name in ("x1", "x2", "x3"):
+        assert res["indices"][name]["S1"] == pytest.approx(ISHIGAMI_S1[name], abs=0.03)
+        assert res["indices"][name]["ST"] == pytest.approx(ISHIGAMI_ST[name], abs=0.03)
+
+
+def test_pce_indices_from_coefficients_agree_with_chaospy_integration():
+    import chaospy
+
+    from trackride.apps.uq.methods import PCE
+
+    factors = [make_factor("a", "normal", mean=1.0e7, sd=5e5), make_factor("b", "triangular", low=0, mode=1, high=3)]
+    rng = np.random.default_rng(0)
+    x = np.column_stack([rng.normal(1e7, 5e5, 200), rng.triangular(0, 1, 3, 200)])
+    y = 1e-6 * x[:, 0] + x[:, 1] ** 2 + 3e-7 * x[:, 0] * x[:, 1]
+    p = PCE(factors, 3, x, y)
+    s1, st = p.indices()
+    np.testing.assert_allclose(s1, chaospy.Sens_m(p.polynomial(), p.dist), atol=1e-9)
+    np.testing.assert_allclose(st, chaospy.Sens_t(p.polynomial(), p.dist), atol=1e-9)
+
+
+def test_a_study_is_reproducible_sample_for_sample(tmp_path):
+    study = uq_study_from_mapping(_station_study())
+    a = run_uq(study, tmp_path / "a", n_workers=1, progress=False, figures=False, report=False)
+    b = run_uq(study, tmp_path / "b", n_workers=1, progress=False, figures=False, report=False)
+    ta = pd.read_csv(tmp_path / "a" / "results" / "samples.csv")
+    tb = pd.read_csv(tmp_path / "b" / "results" / "samples.csv")
+    pd.testing.assert_frame_equal(ta, tb)
+    assert a["failures"]["n_failed"] == 0 and (ta["status"] == "complete").all()
+    assert ta["x.damping_ns_per_m"].nunique() == 6 and ta["absorbed-power:rms-course-1in"].nunique() == 6
+    other = uq_study_from_mapping(_station_study(seed=4))
+    c = run_uq(other, tmp_path / "c", n_workers=1, progress=False, figures=False, report=False)
+    tc = pd.read_csv(tmp_path / "c" / "results" / "samples.csv")
+    assert not np.allclose(tc["x.damping_ns_per_m"], ta["x.damping_ns_per_m"])
+    assert c["rows"] == b["rows"] == 6
+
+
+def test_a_sample_without_rest_is_a_failed_row_with_its_reason_and_the_summary_says_so(tmp_path):
+    # charging pressures down to 2 MPa: the gas spring cannot hold the hull inside the stroke
+    table = _station_study(samples=8, parameter=[{"key": "charging_pressure_pa", "distribution": "uniform",
+                                                  "low": 0.5e6, "high": 12.0e6}])
+    summary = run_uq(uq_study_from_mapping(table), tmp_path / "out", n_workers=1, progress=False, figures=False,
+                     report=False)
+    rows = pd.read_csv(tmp_path / "out" / "results" / "samples.csv")
+    failed = rows[rows["status"] == "failed"]
+    assert len(rows) == 8 and 0 < len(failed) < 8
+    assert failed["message"].str.contains("statics").all()
+    assert summary["failures"]["n_failed"] == len(failed)
+    assert "charging_pressure_pa" in summary["failures"]["statement"] or "weak" in summary["failures"]["statement"]
+
+
+def _study_file(tmp_path, samples):
+    lines = ["[uq]", 'station = "representative-mbt"', 'method = "monte-carlo"', f"samples = {samples}", "seed = 5",
+             "workers = 1", "[uq.options]", 'model = "state-space"', 'contact = "bilateral"', "sample_hz = 500.0",
+             "[[uq.parameter]]", 'key = "damping_ns_per_m"', 'distribution = "lognormal"', "mean = 2.5e5", "sd = 2e4",
+             "[[uq.output]]", 'kind = "absorbed-power"', 'course = "rms-course-1in"', "speed_kmh = 40.0"]
+    path = tmp_path / "study.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _env():
+    return {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+
+
+def test_a_killed_study_resumes_without_losing_or_repeating_a_sample(tmp_path):
+    study = _study_file(tmp_path, 60)
+    out = tmp_path / "out"
+    journal = out / "rows.jsonl"
+    proc = subprocess.Popen([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        while time.monotonic() < deadline and proc.poll() is None:
+            if journal.exists() and journal.read_text().count("\n") >= 1:
+                break
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGKILL)  # the driver and its local workers
+        proc.wait(30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    before = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
+    assert 0 < len(before) < 60, "the kill came too late to test a resume"
+    result = subprocess.run([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    after = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
+    ids = [r["case_id"] for r in after]
+    assert len(ids) == len(set(ids)) == 60  # none lost, none run twice
+    assert after[: len(before)] == before  # the finished ones kept as they were
+    summary = json.loads((out / "results" / "summary.json").read_text())
+    assert summary["resumed_samples"] == len(before) and summary["rows"] == 60
+
+
+def _free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_the_same_study_runs_on_a_separately_started_dask_scheduler(tmp_path):
+    study = uq_study_from_mapping(_station_study(samples=4))
+    local = run_uq(study, tmp_path / "local", n_workers=1, progress=False, figures=False, report=False)
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = Path(sys.executable).with_name("dask")
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+                              env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
+                                       "--no-dashboard"], env=_env(), stdout=subprocess.DEVNULL,
+                                      stderr=subprocess.DEVNULL))
+        remote = run_uq(study, tmp_path / "remote", scheduler=address, progress=False, figures=False, report=False)
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    a = pd.read_csv(tmp_path / "local" / "results" / "samples.csv")
+    b = pd.read_csv(tmp_path / "remote" / "results" / "samples.csv")
+    pd.testing.assert_frame_equal(a, b)
+    assert remote["outputs"].keys() == local["outputs"].keys()
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"parameter": [{"key": "damping_ns_per_m", "distribution": "normal", "mean": 1.0, "sd": 0.0}]}, "sd = 0.0"),
+    ({"parameter": [{"key": "damping_ns_per_m", "distribution": "uniform", "low": 2.0, "high": 1.0}]}, "high = 1.0"),
+    ({"parameter": [{"key": "wheel_colour", "distribution": "uniform", "low": 1.0, "high": 2.0}]}, "wheel_colour"),
+    ({"method": "sobol", "samples": 100}, "power of two .* use 128 or 64"),
+    ({"method": "pce", "samples": 20, "terrain": []}, "training runs"),
+    ({"method": "pce"}, "smooth factors"),
+    ({"method": "sobol", "samples": 64, "correlation": {"parameters": ["a", "b"], "matrix": [[1, 0], [0, 1]]}},
+     "only for method 'monte-carlo'"),
+    ({"colour": 1}, "unknown key"),
+    ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]}, "no such file"),
+])
+def test_bad_studies_get_one_line_errors(change, match):
+    with pytest.raises((ParameterError, TerrainError), match=match) as info:
+        uq_study_from_mapping(_station_study(**change))
+    assert "\n" not in str(info.value)
