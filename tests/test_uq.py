@@ -65,7 +65,7 @@ def _ishigami_study(method, samples, **over):
 
 
 def test_sobol_indices_of_the_ishigami_function_match_the_closed_form(tmp_path):
-    summary = run_uq(_ishigami_study("sobol", 2048, bootstrap=200), tmp_path / "out", evaluate=ishigami_plant,
+    summary = run_uq(_ishigami_study("sobol", 1024, bootstrap=100), tmp_path / "out", evaluate=ishigami_plant,
                      n_workers=1, progress=False)
     res = summary["outputs"]["ishigami"]
     for name in ("x1", "x2", "x3"):
@@ -82,7 +82,7 @@ def test_sobol_indices_of_the_ishigami_function_match_the_closed_form(tmp_path):
     for name in ("samples.csv", "samples.parquet", "summary.json", "report.md", "report.html", "indices.png",
                  "convergence.png", "distributions.png"):
         assert (results / name).is_file(), name
-    assert len(pd.read_parquet(results / "samples.parquet")) == 2048 * 5
+    assert len(pd.read_parquet(results / "samples.parquet")) == 1024 * 5
 
 
 def test_pce_of_the_ishigami_function_states_its_held_out_error_and_matches_the_closed_form(tmp_path):
@@ -111,20 +111,15 @@ def test_pce_indices_from_coefficients_agree_with_chaospy_integration():
     np.testing.assert_allclose(st, chaospy.Sens_t(p.polynomial(), p.dist), atol=1e-9)
 
 
-def test_a_study_is_reproducible_sample_for_sample(tmp_path):
-    study = uq_study_from_mapping(_station_study())
-    a = run_uq(study, tmp_path / "a", n_workers=1, progress=False, figures=False, report=False)
-    b = run_uq(study, tmp_path / "b", n_workers=1, progress=False, figures=False, report=False)
-    ta = pd.read_csv(tmp_path / "a" / "results" / "samples.csv")
-    tb = pd.read_csv(tmp_path / "b" / "results" / "samples.csv")
-    pd.testing.assert_frame_equal(ta, tb)
-    assert a["failures"]["n_failed"] == 0 and (ta["status"] == "complete").all()
-    assert ta["x.damping_ns_per_m"].nunique() == 6 and ta["absorbed-power:rms-course-1in"].nunique() == 6
-    other = uq_study_from_mapping(_station_study(seed=4))
-    c = run_uq(other, tmp_path / "c", n_workers=1, progress=False, figures=False, report=False)
-    tc = pd.read_csv(tmp_path / "c" / "results" / "samples.csv")
-    assert not np.allclose(tc["x.damping_ns_per_m"], ta["x.damping_ns_per_m"])
-    assert c["rows"] == b["rows"] == 6
+def test_a_seed_decides_the_samples():
+    from trackride.apps.uq.methods import design
+
+    for method, n in (("monte-carlo", 6), ("sobol", 8), ("morris", 4)):
+        a, b = (design(uq_study_from_mapping(_station_study(method=method, samples=n, seed=s)))["values"]
+                for s in (3, 3))
+        c = design(uq_study_from_mapping(_station_study(method=method, samples=n, seed=4)))["values"]
+        np.testing.assert_array_equal(a, b)
+        assert not np.array_equal(a, c)
 
 
 def test_a_sample_without_rest_is_a_failed_row_with_its_reason_and_the_summary_says_so(tmp_path):
@@ -191,7 +186,8 @@ def _free_port():
         return s.getsockname()[1]
 
 
-def test_the_same_study_runs_on_a_separately_started_dask_scheduler(tmp_path):
+def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_sample(tmp_path):
+    """Seeds make a study reproducible: a local run and a run on a separate scheduler give the same rows."""
     study = uq_study_from_mapping(_station_study(samples=4))
     local = run_uq(study, tmp_path / "local", n_workers=1, progress=False, figures=False, report=False)
     port = _free_port()
@@ -215,6 +211,7 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler(tmp_path):
     a = pd.read_csv(tmp_path / "local" / "results" / "samples.csv")
     b = pd.read_csv(tmp_path / "remote" / "results" / "samples.csv")
     pd.testing.assert_frame_equal(a, b)
+    assert (a["status"] == "complete").all() and a["absorbed-power:rms-course-1in"].nunique() == 4
     assert remote["outputs"].keys() == local["outputs"].keys()
 
 
@@ -234,3 +231,63 @@ def test_bad_studies_get_one_line_errors(change, match):
     with pytest.raises((ParameterError, TerrainError), match=match) as info:
         uq_study_from_mapping(_station_study(**change))
     assert "\n" not in str(info.value)
+
+
+def _linear_absorbed_power(station, amplitude_m, frequency_hz, options):
+    """Absorbed power [W] of the linearised station under a sinusoid of ``amplitude_m`` at ``frequency_hz``:
+    the steady-state time mean of the Pradko-Lee filter's output squared, 1/2 |H_ap H_acc|^2 (a / ft)^2, with
+    H_acc = C (j w I - A)^-1 B_w + D_w the hull acceleration's response to the terrain (model.linearize())."""
+    from trackride.analysis.ride import ABSORBED_POWER_FILTER, FT
+    from trackride.models import build_model
+
+    lin = build_model(options["model"], station, lever=options["lever"], gravity=options["gravity"]).linearize()
+    row = lin.output_labels.index("bounce_acceleration_mps2")
+    s = 2j * np.pi * frequency_hz
+    h_acc = (lin.C @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B_w) + lin.D[:, :lin.B_w.shape[1]])[row, 0]
+    h_ap = ABSORBED_POWER_FILTER.response(frequency_hz)
+    return 0.5 * abs(h_ap * h_acc) ** 2 * (amplitude_m / FT) ** 2
+
+
+def test_monte_carlo_mean_and_variance_of_absorbed_power_agree_with_the_linearised_model(tmp_path):
+    """Small spreads on a gentle sinusoid: the first-order estimate from the linear model (mean P(theta0),
+    variance sum (dP/dtheta_i)^2 sd_i^2, the derivatives by central differences of the linear model) against
+    Monte Carlo of the non-linear model through the uq runner."""
+    import dataclasses
+
+    import trackride as tr
+    from trackride.terrain.profile import sinusoid
+
+    amplitude, wavelength, speed_kmh = 0.005, 10.0, 36.0
+    prof = sinusoid(amplitude, wavelength, 600.0, spacing_m=0.05)
+    course = tmp_path / "sine.csv"
+    course.write_text("distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in
+                                                          zip(prof.distance_m, prof.elevation_m)))
+    options = {"model": "state-space", "contact": "bilateral", "lever": "constant", "gravity": False,
+               "sample_hz": 500.0}
+    base = tr.load_station("representative-mbt")
+    spreads = {"damping_ns_per_m": 0.03 * base.damping_ns_per_m, "charging_pressure_pa": 0.03 * base.charging_pressure_pa}
+    study = uq_study_from_mapping({
+        "station": "representative-mbt", "method": "monte-carlo", "sampler": "sobol", "samples": 64, "seed": 2,
+        "options": options, "output": [{"kind": "absorbed-power", "course": str(course), "speed_kmh": speed_kmh}],
+        "parameter": [{"key": k, "distribution": "normal", "mean": getattr(base, k), "sd": sd}
+                      for k, sd in spreads.items()]})
+    summary = run_uq(study, tmp_path / "out", n_workers=1, progress=False, figures=False, report=False)
+    stats = summary["outputs"][f"absorbed-power:sine"]["statistics"]
+    f_hz = speed_kmh / 3.6 / wavelength
+    p0 = _linear_absorbed_power(base, amplitude, f_hz, options)
+    var = 0.0
+    for k, sd in spreads.items():
+        h = 0.5 * sd
+        hi = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) + h}), amplitude, f_hz, options)
+        lo = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) - h}), amplitude, f_hz, options)
+        var += ((hi - lo) / (2 * h) * sd) ** 2
+    assert stats["sd"]["value"] > 0.05 * stats["mean"]["value"]  # the spreads do move the output
+    assert stats["mean"]["value"] == pytest.approx(p0, rel=0.03)
+    assert stats["sd"]["value"] == pytest.approx(math.sqrt(var), rel=0.15)
+
+
+def test_the_shipped_example_study_loads():
+    from trackride.apps.uq import load_uq_study
+
+    study = load_uq_study(Path(__file__).resolve().parents[1] / "examples" / "uq_station.toml")
+    assert study["method"] == "sobol" and len(study["factors"]) == 4

@@ -254,6 +254,8 @@ class PCE:
         c2 = self.coefficients ** 2
         nonconst = self.support.any(axis=1)
         var = c2[nonconst].sum()
+        if not var > 0:  # a constant output (e.g. a limit not reached by any sample): no share to give
+            return np.full(len(self.factors), np.nan), np.full(len(self.factors), np.nan)
         alone = self.support & (self.support.sum(axis=1) == 1)[:, None]
         return (c2 @ alone) / var, (c2 @ self.support) / var
 
@@ -304,7 +306,9 @@ def fit_pce(factors, order, x_train, y_train, x_test, y_test, *, bootstrap=200, 
             continue
     boots = np.array(boots)
     alpha = 1 - confidence
-    lo, hi = np.quantile(boots, [alpha / 2, 1 - alpha / 2], axis=0) if len(boots) else (point * np.nan,) * 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # NaN indices of a constant output stay NaN
+        lo, hi = np.quantile(boots, [alpha / 2, 1 - alpha / 2], axis=0) if len(boots) else (point * np.nan,) * 2
     d = len(factors)
     indices = {f["name"]: {"S1": point[j], "S1_low": lo[j], "S1_high": hi[j], "ST": point[d + j],
                            "ST_low": lo[d + j], "ST_high": hi[d + j]} for j, f in enumerate(factors)}

@@ -233,6 +233,19 @@ def _report_text(study, summary):
     return "\n".join(lines) + "\n"
 
 
+def _json_safe(value):
+    """The summary as strict JSON: NaN and infinities (an index of a constant output) become null."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
 def write_results(study, plan, rows, folder, *, wall_s=None, resumed=0, figures=True, report=True) -> dict:
     """Analyse the rows and write the results folder (module docstring) in one atomic step; returns the summary."""
     import pandas as pd
@@ -240,7 +253,12 @@ def write_results(study, plan, rows, folder, *, wall_s=None, resumed=0, figures=
     from ...io import atomic_write_text, replace_folder, write_table
     from ..sweep import _table_columns
 
-    summary = analyse(study, plan, rows)
+    from threadpoolctl import threadpool_limits
+
+    # the analysis is many small least-squares fits and resamples: one BLAS thread each is fastest, and a
+    # multi-threaded BLAS on a loaded machine spins (a 720 x 165 QR: 3 s on 2 busy cores, 0.02 s on one thread)
+    with threadpool_limits(1):
+        summary = analyse(study, plan, rows)
     summary["wall_time_s"] = wall_s
     summary["resumed_samples"] = resumed
     frame = pd.DataFrame(_table_columns(rows))
@@ -248,7 +266,7 @@ def write_results(study, plan, rows, folder, *, wall_s=None, resumed=0, figures=
     def write(tmp: Path):
         for name in ("samples.csv", "samples.parquet"):
             write_table(frame, tmp / name)
-        atomic_write_text(tmp / "summary.json", json.dumps(summary, indent=2, default=float, allow_nan=True) + "\n")
+        atomic_write_text(tmp / "summary.json", json.dumps(_json_safe(summary), indent=2) + "\n")
         if figures:
             _figures(study, rows, summary, tmp)
         if report:

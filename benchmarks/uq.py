@@ -1,0 +1,121 @@
+"""The measured runs of docs/uq.md: the goal study of issue 28 with a surrogate, and the cost of a sample.
+
+    .venv/bin/python benchmarks/uq.py goal [--out out/bench-uq] [--samples 150] [--order 2] [--workers 2]
+    .venv/bin/python benchmarks/uq.py station [--out out/bench-uq-station] [--samples 10000] [--workers 2]
+
+``goal``: the preset MBT vehicle (representative-mbt-vehicle) with seven uncertain
+parameters, each uniform over its tolerance band about the preset's value (the issue gives
+bands, not distributions): hull mass +-5 %, charging pressure +-5 %, gas volume +-3 %,
+damping +-15 %, track stiffness +-20 % (the last four on every station), the CG +-0.1 m
+fore and aft, the driver +-0.2 m fore and aft. Outputs: the 6 W speed on rms-course-2in
+and the 2.5 g speed on halfround-8in, by a PCE fitted to real runs (method pce). Prints the
+wall time, the number of real runs, the held-out error, the 5-95 % intervals and the
+indices with their bootstrap intervals.
+
+``station``: a Monte Carlo study of the representative-mbt station (damping and charging
+pressure uncertain, the absorbed power at 40 km/h on rms-course-2in) through ``trackride
+uq`` on a local Dask cluster, against ``trackride.simulate_many`` of the same cases in this
+process; prints both wall times and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+
+import trackride as tr
+from trackride.apps.uq import run_uq, uq_study_from_mapping
+
+
+def _band(key, base, frac=None, abs_=None, **extra):
+    lo, hi = (base * (1 - frac), base * (1 + frac)) if frac is not None else (base - abs_, base + abs_)
+    return {"key": key, "distribution": "uniform", "low": lo, "high": hi, **extra}
+
+
+def goal_study(samples, order, workers):
+    v = tr.load_vehicle("representative-mbt-vehicle")
+    st = v.stations[0].station
+    params = [_band("hull_mass_kg", v.hull_mass_kg, 0.05), _band("charging_pressure_pa", st.charging_pressure_pa, 0.05),
+              _band("gas_volume_m3", st.gas_volume_m3, 0.03), _band("damping_ns_per_m", st.damping_ns_per_m, 0.15),
+              _band("track_stiffness_n_per_m", st.track_stiffness_n_per_m, 0.20),
+              _band("cg_shift_m", 0.0, abs_=0.1), _band("driver_x_m", v.driver_x_m, abs_=0.2)]
+    outputs = [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": [60.0, 70.0, 80.0, 90.0, 100.0, 120.0]},
+               {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [20.0, 40.0, 60.0, 80.0]}]
+    return uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "method": "pce", "samples": samples,
+                                  "order": order, "seed": 28, "bootstrap": 200, "workers": workers,
+                                  "parameter": params, "output": outputs}, "goal")
+
+
+def goal(args):
+    study = goal_study(args.samples, args.order, args.workers)
+    t0 = time.perf_counter()
+    summary = run_uq(study, args.out, n_workers=args.workers)
+    wall = time.perf_counter() - t0
+    print(f"goal study: {summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed,"
+          f" wall time {wall:.0f} s ({summary['resumed_samples']} samples resumed from the journal)")
+    for name, res in summary["outputs"].items():
+        s = res["statistics"]
+        print(f"{name} [{res['unit']}]: mean {s['mean']['value']:.2f} [{s['mean']['low']:.2f}, {s['mean']['high']:.2f}], "
+              f"5-95 %: {s['q05']['value']:.2f} [{s['q05']['low']:.2f}, {s['q05']['high']:.2f}] to "
+              f"{s['q95']['value']:.2f} [{s['q95']['low']:.2f}, {s['q95']['high']:.2f}]; censored {res.get('censored', {})}")
+        h = res["holdout"]
+        print(f"  surrogate: {res['surrogate']['terms']} terms, {res['surrogate']['training_runs']} training samples; "
+              f"held out {h['n']}: RMSE {h['rmse']:.3g} {res['unit']} ({100 * h['rmse_over_sd']:.3g} % of sd), "
+              f"max {h['max_abs_error']:.3g}, Q2 {h['q2']:.3f}")
+        for f, v in res["indices"].items():
+            print(f"  {f:28s} S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}]  "
+                  f"ST {v['ST']:.3f} [{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
+
+
+def station(args):
+    from trackride.apps.uq.methods import design
+    from trackride.apps.uq.plant import _case, _terrains, sample_plant
+    from trackride.solvers.batch import simulate_many
+
+    st = tr.load_station("representative-mbt")
+    study = uq_study_from_mapping({"station": "representative-mbt", "method": "monte-carlo", "samples": args.samples,
+                                   "seed": 1, "workers": args.workers,
+                                   "parameter": [_band("damping_ns_per_m", st.damping_ns_per_m, 0.15),
+                                                 _band("charging_pressure_pa", st.charging_pressure_pa, 0.05)],
+                                   "output": [{"kind": "absorbed-power", "course": "rms-course-2in",
+                                               "speed_kmh": 40.0}]}, "station")
+    t0 = time.perf_counter()
+    summary = run_uq(study, args.out, n_workers=args.workers, figures=False, report=False)
+    t_uq = time.perf_counter() - t0
+    names = [f["name"] for f in study["factors"]]
+    cases = []
+    for row in design(study)["values"]:
+        values = dict(zip(names, row))
+        plant = sample_plant(study, values)
+        cases.append(_case(plant, _terrains(study, plant, values)["rms-course-2in"], 40.0, dict(study["options"])))
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        results = simulate_many(cases)
+    t_many = time.perf_counter() - t0
+    bad = sum(isinstance(r, Exception) for r in results)
+    print(f"station study: {summary['rows']} samples ({summary['resumed_samples']} resumed), uq {t_uq:.1f} s on "
+          f"{args.workers} Dask workers; simulate_many of the same {len(cases)} cases in one process {t_many:.1f} s "
+          f"({bad} failed); ratio uq / simulate_many = {t_uq / t_many:.2f}")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("part", choices=("goal", "station"))
+    ap.add_argument("--out", default=None)
+    ap.add_argument("--samples", type=int, default=None)
+    ap.add_argument("--order", type=int, default=2)
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args()
+    if args.part == "goal":
+        args.out, args.samples = args.out or "out/bench-uq", args.samples or 150
+        goal(args)
+    else:
+        args.out, args.samples = args.out or "out/bench-uq-station", args.samples or 10000
+        station(args)
+
+
+if __name__ == "__main__":
+    main()
