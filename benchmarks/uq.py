@@ -41,8 +41,11 @@ def goal_study(samples, order, workers):
               _band("gas_volume_m3", st.gas_volume_m3, 0.03), _band("damping_ns_per_m", st.damping_ns_per_m, 0.15),
               _band("track_stiffness_n_per_m", st.track_stiffness_n_per_m, 0.20),
               _band("cg_shift_m", 0.0, abs_=0.1), _band("driver_x_m", v.driver_x_m, abs_=0.2)]
-    outputs = [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": [60.0, 70.0, 80.0, 90.0, 100.0, 120.0]},
-               {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [20.0, 40.0, 60.0, 80.0]}]
+    # grids from the preset's metrics (measured): 6 W is reached near 83 km/h on rms-course-2in; on halfround-8in
+    # the 30 Hz shock peak stays near 1.2 g from 20 to 100 km/h, so 2.5 g is "not reached" (censored at 80 km/h)
+    outputs = [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": [70.0, 80.0, 90.0, 100.0, 120.0],
+                "tol_kmh": 0.2},
+               {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [20.0, 50.0, 80.0]}]
     return uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "method": "pce", "samples": samples,
                                   "order": order, "seed": 28, "bootstrap": 200, "workers": workers,
                                   "parameter": params, "output": outputs}, "goal")

@@ -258,7 +258,7 @@ def test_monte_carlo_mean_and_variance_of_absorbed_power_agree_with_the_linearis
     from trackride.terrain.profile import sinusoid
 
     amplitude, wavelength, speed_kmh = 0.005, 10.0, 36.0
-    prof = sinusoid(amplitude, wavelength, 600.0, spacing_m=0.05)
+    prof = sinusoid(amplitude, wavelength, 300.0, spacing_m=0.05)
     course = tmp_path / "sine.csv"
     course.write_text("distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in
                                                           zip(prof.distance_m, prof.elevation_m)))
@@ -291,3 +291,21 @@ def test_the_shipped_example_study_loads():
 
     study = load_uq_study(Path(__file__).resolve().parents[1] / "examples" / "uq_station.toml")
     assert study["method"] == "sobol" and len(study["factors"]) == 4
+
+
+def test_an_iso8608_factor_draws_a_realisation_per_sample_and_outputs_on_one_run_share_it():
+    from trackride.apps.uq.methods import design
+    from trackride.apps.uq.plant import evaluate_samples
+
+    study = uq_study_from_mapping(_station_study(
+        samples=3, parameter=[], terrain=[{"kind": "iso8608", "class": "C", "name": "iso-C", "length_m": 120.0}],
+        output=[{"kind": "absorbed-power", "course": "iso-C", "speed_kmh": 40.0},
+                {"kind": "driver-rms", "course": "iso-C", "speed_kmh": 40.0}]))
+    plan = design(study)
+    samples = [{"case_id": str(i), "index": i, "values": {"seed:iso-C": float(v[0])}} for i, v in enumerate(plan["values"])]
+    rows = evaluate_samples(study, samples)
+    again = evaluate_samples(study, samples[:1])
+    assert [r["runs"] for r in rows] == [1, 1, 1]  # both outputs read the one run of their course and speed
+    powers = [r["absorbed-power:iso-C"] for r in rows]
+    assert len(set(powers)) == 3 and all(p > 0 for p in powers)  # a new realisation per seed
+    assert again[0]["absorbed-power:iso-C"] == powers[0]

@@ -175,18 +175,18 @@ def evaluate_samples(study, samples):
         if row["status"] == "complete":
             row.update(status="failed", message=f"{name}: {_one_line(exc)}")
 
-    # fixed-speed outputs and the grids of the searches: one batch
-    jobs, where = [], []
+    # fixed-speed outputs and the grids of the searches: one batch, each (sample, course, speed) run once
+    runs = {}
     for k, (row, plant, terrains) in enumerate(live):
         for o in study["outputs"]:
-            speeds = o["speeds_kmh"] if "speeds_kmh" in o else [o["speed_kmh"]]
-            for v in speeds:
-                jobs.append((plant, terrains[o["course"]], v))
-                where.append((k, o["name"], v))
-    metrics = _run_all(jobs, options)
+            for v in (o["speeds_kmh"] if "speeds_kmh" in o else [o["speed_kmh"]]):
+                runs.setdefault((k, o["course"], v), (plant, terrains[o["course"]], v))
+    metrics = dict(zip(runs, _run_all(list(runs.values()), options)))
     grid = {}
-    for (k, name, v), m in zip(where, metrics):
-        grid.setdefault((k, name), {})[v] = m
+    for k in range(len(live)):
+        for o in study["outputs"]:
+            grid[(k, o["name"])] = {v: metrics[(k, o["course"], v)]
+                                    for v in (o["speeds_kmh"] if "speeds_kmh" in o else [o["speed_kmh"]])}
     brackets = {}  # (k, name) -> [a, fa, b, fb, stale_a, stale_b, points]
     for k, (row, plant, terrains) in enumerate(live):
         for o in study["outputs"]:
@@ -238,9 +238,10 @@ def evaluate_samples(study, samples):
         row = live[k][0]
         row[name] = float(min(max(_interp_log(a, fa, b, fb, o["limit"]), a), b))
         row[f"{name}.status"] = "crossed" if b - a <= o["tol_kmh"] else f"bracket {b - a:.3g} km/h wide"
-    n_fixed = sum(1 for o in study["outputs"] if "speed_kmh" in o)
-    for row, _, _ in live:
-        row["runs"] = n_fixed + sum(row.get(f"{o['name']}.runs", 0) for o in study["outputs"])
+    for k, (row, _, _) in enumerate(live):  # the shared first batch, and each search's own refinement runs
+        row["runs"] = sum(1 for key in runs if key[0] == k) + sum(
+            row.get(f"{o['name']}.runs", len(o.get("speeds_kmh", ()))) - len(o.get("speeds_kmh", ()))
+            for o in study["outputs"])
     for row in rows:
         row.setdefault("runs", 0)
         for k, v in list(row.items()):
