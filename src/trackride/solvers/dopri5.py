@@ -13,6 +13,18 @@ are held from one knot to the next (zero-order hold). The integration runs knot 
 by knot interval, so every kink of the inputs lies on a step boundary and the method keeps
 its order. A step that would end within rounding of a knot ends on the knot.
 
+The force laws have kinks of their own (a wheel lifting off, a stop met, a damper's knee): with
+``events`` on, the system's switching functions (:mod:`trackride.physics.switches`) are compared
+at both ends of every accepted step, and at three interior points of its dense output where a
+function is within the step's change of its zero at both ends (a contact that touches and leaves
+inside the step). The first crossing is located on the dense output by the Illinois variant of
+regula falsi (to 1e-13 s) and the step is retaken from its start to end on it, so that no step
+straddles a kink; a crossing within 5e-4 of the step's length from either end counts as on its
+boundary. The events are counted, and the first ones logged.
+
+A step shortened to end on a knot or a kink says nothing of the next step's size: the growth limit
+of the next proposal counts from the step that was planned.
+
 A trial stage that leaves the system's domain (the slider-crank past its dead point, the
 gas volume exhausted, a non-finite derivative) rejects the step like a large error does.
 Only when the step size then falls below ``h_min`` does the run stop: with the physical
