@@ -11,7 +11,7 @@ at a kink (:mod:`trackride.solvers.dopri5`, :mod:`trackride.solvers.scipy_engine
 
 Each kink is the zero of a switching function ``g``, positive on one side and negative on
 the other, computed from the very quantities the laws are given in :mod:`.assembly`
-(:func:`~.assembly.track_compression`, :func:`~.assembly.damper_coordinate`), so a located
+(:func:`~.assembly.track_compression_at`, :func:`~.assembly.damper_coordinate`), so a located
 event is where the law itself changes. Station ``i`` owns the functions
 ``i * N_SWITCH + k`` for the kinds ``k``:
 
@@ -74,17 +74,17 @@ def _damper_rate(row, phi_l, rate):
 
 
 @kernel(inline=True)
-def station_switches(row, phi_l, rate, hull_rise, w, u_c, mode, out):
+def station_switches(row, phi_l, rate, s_track, u_c, mode, out):
     """Station ``row``'s switching functions (module docstring) into ``out[0:N_SWITCH]``.
 
-    ``phi_l`` arm rotation from static [rad], ``rate`` its rate [rad/s], ``hull_rise`` the hull's rise at the
-    station [m], ``w`` the ground input [m], ``u_c`` the commanded added damping [N s/m], ``mode`` the
-    station's N_MODE table intervals.
+    ``phi_l`` arm rotation from static [rad], ``rate`` its rate [rad/s], ``s_track`` the track's total
+    compression [m] (:func:`~.assembly.track_compression_at`, the track law's own argument), ``u_c`` the
+    commanded added damping [N s/m], ``mode`` the station's N_MODE table intervals.
     """
     for k in range(N_SWITCH):
         out[k] = INACTIVE
     if int(row[asm.R_TRACK]) == TRACK_UNILATERAL:
-        out[SW_TRACK] = asm.track_compression(row, phi_l, hull_rise, w)
+        out[SW_TRACK] = s_track
     if int(row[asm.R_STOPS]) == STOPS_ELASTIC:
         out[SW_REBOUND] = phi_l - row[asm.R_PHI_REB]
         out[SW_BUMP] = row[asm.R_PHI_BUMP] - phi_l
@@ -134,11 +134,9 @@ def switch_count(H, S):
 def switches(z, w, u, H, S, mode, g):
     """Every station's switching functions at state ``z`` (the layout of :func:`~.assembly.rhs`) into ``g``."""
     n = S.shape[0]
-    nh = int(H[asm.H_NH])
-    nq = n + nh
+    nq = n + int(H[asm.H_NH])
     for i in range(n):
-        row = S[i]
-        station_switches(row, z[nq + i], z[i], asm.hull_rise_at(row, nh, z, nq + n), w[i], u[2 * i],
+        station_switches(S[i], z[nq + i], z[i], asm.track_compression_at(z, w, H, S, i), u[2 * i],
                          mode[N_MODE * i:N_MODE * (i + 1)], g[N_SWITCH * i:N_SWITCH * (i + 1)])
 
 
@@ -158,10 +156,8 @@ def switch_modes(z, H, S, mode):
 def switch_value(z, w, u, H, S, mode, k, scratch):
     """Switching function ``k`` alone (one station's are computed, into ``scratch`` of N_SWITCH)."""
     n = S.shape[0]
-    nh = int(H[asm.H_NH])
-    nq = n + nh
+    nq = n + int(H[asm.H_NH])
     i = k // N_SWITCH
-    row = S[i]
-    station_switches(row, z[nq + i], z[i], asm.hull_rise_at(row, nh, z, nq + n), w[i], u[2 * i],
+    station_switches(S[i], z[nq + i], z[i], asm.track_compression_at(z, w, H, S, i), u[2 * i],
                      mode[N_MODE * i:N_MODE * (i + 1)], scratch)
     return scratch[k - N_SWITCH * i]
