@@ -27,8 +27,8 @@ event is where the law itself changes. Station ``i`` owns the functions
   (tabulated damper or bar). These depend on the interval the step started in, its
   *mode*, which the integrator holds fixed over a step and resets after it.
 
-A function that a station's laws do not have is identically ``INACTIVE`` (+1): it never
-changes sign. Nothing here branches on a station's type: the laws' codes in the row decide.
+A function that a station's laws do not have is identically ``INACTIVE`` (+inf): it never
+changes sign, and the integrators leave it out from the first evaluation on. Nothing here branches on a station's type: the laws' codes in the row decide.
 """
 
 from __future__ import annotations
@@ -50,8 +50,9 @@ SWITCH_NAMES = ("track lift-off/touch-down", "rebound stop", "bump stop", "dampe
                 "damper blow-off", "damper table knot", "torsion-bar table knot")
 #: Modes per station: the current interval of the damper's table and of the bar's table.
 N_MODE = 2
-#: The value of a switching function the station's laws do not have.
-INACTIVE = 1.0
+#: The value of a switching function the station's laws do not have (never a crossing: every crossing needs
+#: finite values at both ends).
+INACTIVE = math.inf
 
 
 @kernel(inline=True)

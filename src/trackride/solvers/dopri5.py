@@ -40,7 +40,7 @@ import numpy as np
 
 from .._jit import kernel, parallel_kernel, prange
 from ..physics.assembly import FAIL_STEP, OK
-from ..physics.switches import N_MODE, N_SWITCH
+from ..physics.switches import N_MODE, N_SWITCH, SW_DAMPER_KNOT
 from .systems import evaluate, switch_count, switch_modes, switch_value, switches
 
 __all__ = ["integrate", "integrate_many", "TABLEAU", "INFO_SIZE", "I_STATUS", "I_FILLED", "I_TFAIL", "I_NRHS",
@@ -158,6 +158,9 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
     n_g = switch_count(kind, H, S) if events else 0
     g_old = np.empty(n_g)
     g_new = np.empty(n_g)
+    act = np.empty(n_g, dtype=np.int64)  # the functions the laws have (the others are +inf throughout)
+    n_act = 0
+    tables = False  # any function whose mode (a table's interval) can change
     mode = np.zeros(S.shape[0] * N_MODE)
     scratch = np.empty(N_SWITCH)
     n_log = E_out.shape[0]
@@ -190,6 +193,14 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
     if n_g > 0:
         switch_modes(kind, z, H, S, mode)
         switches(kind, z, w, u, H, S, mode, g_old)
+        for k in range(n_g):
+            if g_old[k] != math.inf:
+                act[n_act] = k
+                n_act += 1
+                if k % N_SWITCH >= SW_DAMPER_KNOT:
+                    tables = True
+        if n_act == 0:
+            n_g = 0
     while j < n_s and t_samples[j] <= t:
         for i in range(n):
             Z_out[j, i] = z[i]
@@ -296,7 +307,8 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
                 first = 2.0
                 first_hi = 1.0
                 k_first = -1
-                for k in range(n_g):
+                for a in range(n_act):
+                    k = act[a]
                     if (g_old[k] >= 0.0) != (g_new[k] >= 0.0) and math.isfinite(g_new[k]) and math.isfinite(g_old[k]):
                         if not have_q:
                             _dense_coefficients(K, Q)
@@ -367,9 +379,9 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
             else:
                 h_prop = h * min(_MAX_FACTOR, growth)
             if n_g > 0:
-                for k in range(n_g):
-                    g_old[k] = g_new[k]
-                if switch_modes(kind, z, H, S, mode):  # a table's interval changed: its distances anew
+                for a in range(n_act):
+                    g_old[act[a]] = g_new[act[a]]
+                if tables and switch_modes(kind, z, H, S, mode):  # a table's interval changed: its distances anew
                     _inputs_at(W, seg, slope, t - ta, w)
                     switches(kind, z, w, u, H, S, mode, g_old)
         if status != OK:

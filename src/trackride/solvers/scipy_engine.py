@@ -110,7 +110,8 @@ def integrate_scipy(model, T, W, U, z0, t_samples, method="DOP853", rtol=1e-9, a
                         g_new = g_at(solver.t, solver.y)
                         crossed = _crossed(g_old, g_new)
                         brackets = [(kk, solver.t) for kk in crossed]
-                        near = np.flatnonzero(np.abs(g_new - g_old) > np.minimum(np.abs(g_old), np.abs(g_new)))
+                        with np.errstate(invalid="ignore"):  # the laws' absent kinks are +inf at both ends
+                            near = np.flatnonzero(np.abs(g_new - g_old) > np.minimum(np.abs(g_old), np.abs(g_new)))
                         near = np.setdiff1d(near, crossed)
                         sol = solver.dense_output() if (crossed.size or near.size) else None
                         if near.size:  # it may touch its kink and leave within the step: interior points
