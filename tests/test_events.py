@@ -336,3 +336,12 @@ def test_generated_lift_off_runs_converge_at_the_defaults(case):
     a = _run_case(case, vehicle)
     ref = _run_case(case, vehicle, engine="scipy", rtol=1e-11)
     _assert_converged(a.summary, ref.summary)
+
+
+@needs_numba
+def test_the_controlled_loop_locates_events_too():
+    """The closed loop steps the same kernel period by period: its runs locate and count the kinks as well."""
+    veh = tr.load_vehicle("torsion-bar-mbt")  # its middle wheels hop on the 4-in course
+    args = dict(speed_kmh=20.0, duration_s=2.0, start_m=110.0, **PHYSICAL)
+    r = _quiet(tr.simulate, veh, "rms-course-4in", controller="skyhook", **args)
+    assert r.summary["events_located"] > 10 and r.summary["liftoff_s"] > 0.0
