@@ -66,12 +66,16 @@ def test_a_loose_run_warns_and_names_its_figures():
 
 def test_numerical_change_skips_what_a_tolerance_cannot_change():
     a = {"speed_kmh": 20.0, "rms_acceleration_mps2": 1.01, "static_pitch_deg": 1e-14, "rhs_evaluations": 10,
-         "liftoff_count": 3, "min_track_force_n": 0.0, "stations": {"s1": {"liftoff_s": 0.2}}, "tiny": 1e-12}
+         "liftoff_count": 3, "min_track_force_n": 0.0, "stations": {"s1": {"liftoff_s": 0.2}}, "tiny": 1e-12,
+         "rms_pitch_acceleration_radps2": 0.27, "rms_roll_acceleration_radps2": 2e-9}
     b = {"speed_kmh": 20.0, "rms_acceleration_mps2": 1.00, "static_pitch_deg": 3e-15, "rhs_evaluations": 20,
-         "liftoff_count": 4, "min_track_force_n": 0.0, "stations": {"s1": {"liftoff_s": 0.25}}, "tiny": 3e-12}
+         "liftoff_count": 4, "min_track_force_n": 0.0, "stations": {"s1": {"liftoff_s": 0.25}}, "tiny": 3e-12,
+         "rms_pitch_acceleration_radps2": 0.27, "rms_roll_acceleration_radps2": 8e-9}
     out = numerical_change(a, b)
+    # the roll of a run with no roll input is rounding beside its pitch (1e-8 of it): no change to speak of
     assert out == {"rms_acceleration_mps2": pytest.approx(0.01), "min_track_force_n": 0.0,
-                   "stations.s1.liftoff_s": pytest.approx(-0.2), "tiny": 0.0}
+                   "stations.s1.liftoff_s": pytest.approx(-0.2), "tiny": 0.0,
+                   "rms_pitch_acceleration_radps2": 0.0, "rms_roll_acceleration_radps2": 0.0}
 
 
 @needs_numba

@@ -239,14 +239,22 @@ def _figures(summary, prefix=""):
 
 def numerical_change(summary, tight_summary) -> dict:
     """Each summary figure's relative change from ``summary`` to the tighter run's ``tight_summary``:
-    ``(value - tight) / |tight|``. Figures that are zero or below 1e-9 (SI) in both runs change by 0."""
+    ``(value - tight) / |tight|``. A figure below the resolution of its kind in both runs changes by 0: below
+    1e-9 (SI), or below 1e-6 of the largest figure of the same unit (the key's last word: the roll of a run
+    without roll input is rounding next to its pitch, both in rad/s^2)."""
     base, tight = _figures(summary), _figures(tight_summary)
+    scale = {}
+    for k, a in base.items():
+        unit = k.rsplit("_", 1)[-1]
+        for v in (a, tight.get(k, 0.0)):
+            if math.isfinite(v):
+                scale[unit] = max(scale.get(unit, 0.0), abs(v))
     out = {}
     for k, a in base.items():
         b = tight.get(k)
         if b is None or not (math.isfinite(a) and math.isfinite(b)):
             continue
-        if max(abs(a), abs(b)) <= 1e-9:
+        if max(abs(a), abs(b)) <= max(1e-9, 1e-6 * scale[k.rsplit("_", 1)[-1]]):
             out[k] = 0.0
         else:
             out[k] = (a - b) / abs(b) if b != 0.0 else math.copysign(math.inf, a)
