@@ -14,7 +14,8 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["Option", "MODEL_OPTIONS", "RUN_OPTIONS", "check_option", "RTOL_RANGE", "CONTACT_MODES", "LEVER_MODES"]
+__all__ = ["Option", "MODEL_OPTIONS", "RUN_OPTIONS", "check_option", "RTOL_RANGE", "CONTACT_MODES", "LEVER_MODES",
+           "GEOMETRIES_LUMPED"]
 
 #: Allowed relative tolerances of the integrators: looser than 1e-3 the error control no longer
 #: keeps the wheel-hop mode (tested: rtol 0.1 gave false dead-point stops), tighter than 1e-12 it
@@ -23,6 +24,8 @@ RTOL_RANGE = (1e-12, 1e-3)
 #: Track contact laws and strut lever readings (physics.laws and statics use these).
 CONTACT_MODES = ("bilateral", "unilateral")
 LEVER_MODES = ("constant", "mechanism")
+#: The lumped models' geometries (the multibody vehicle's as-built one is also called physical).
+GEOMETRIES_LUMPED = ("notes", "as-built")
 
 
 @dataclass(frozen=True)
@@ -61,10 +64,11 @@ MODEL_OPTIONS = {
                low=1e-6, high=0.1),
         Option("link_mass_kg", "float", 1e-4, "Multibody model: mass of the connecting rod and of the piston [kg].",
                models=("multibody",), low=1e-8, high=1e3),
-        Option("geometry", "choice", "notes", "Multibody vehicle: the lumped models' conventions (notes: contact "
-               "under the static wheel point, static lever arms, wheels at the CG's height, the hull resting level; "
-               "docs/vehicle.md) or the mechanism as built (physical: contact under the swung wheel, levers turning "
-               "with the hull, pivots at the CG's height, level ground).", choices=("notes", "physical"),
+        Option("geometry", "choice", "notes", "Vehicle geometry: the conventions of docs/vehicle.md (notes: contact "
+               "under the static wheel point, static lever arms, no wheel height below the CG, the equations about a "
+               "level static pose) or the mechanism as built (as-built, for the multibody model also called physical: "
+               "contact under the swung wheel, levers turning with the hull, the wheels' height below the CG from the "
+               "vehicle's cg_height_m, the static attitude).", choices=("notes", "as-built", "physical"),
                models=("multibody",)),
         Option("arm_mass_fraction", "float", 0.0, "Multibody model: share of the wheel mass in a uniform arm "
                "(0 = lumped at the wheel centre, the paper's).", models=("multibody",), low=0.0, high=0.999),

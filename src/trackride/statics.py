@@ -29,7 +29,7 @@ from .physics.gas_spring import gas_force_of
 from ._roots import brent_root
 from .physics.kinematics import strut_compression_of, strut_lever_of
 
-__all__ = ["Equilibrium", "VehicleEquilibrium", "equilibrium", "vehicle_equilibrium", "load_moment", "gas_moment_at",
+__all__ = ["Equilibrium", "VehicleEquilibrium", "equilibrium", "vehicle_equilibrium", "vehicle_equilibrium_as_built", "load_moment", "gas_moment_at",
            "LEVER_MODES"]
 
 
@@ -338,6 +338,14 @@ def _bounded_full_solve(guess, arms, a, kt, mg, weight, scale, tol):
     return p, sol.fun[:3], phi, f, [""] * n
 
 
+def _lift_off_check(vehicle, labels, f):
+    """Raise :class:`EquilibriumError` naming the station whose track load ``f`` [N] is not positive at rest."""
+    if np.any(f <= 0.0):
+        i = int(np.argmin(f))
+        raise EquilibriumError(f"vehicle {vehicle.name!r}: station {labels[i]} would lift off at rest "
+                               f"(track load {f[i]:.4g} N); allowed: a hull whose CG lies within the stations' support")
+
+
 def _descent_direction(stiffness, track_stiffness, q):
     """The Newton direction K^-1 Q where the hull's static stiffness K is positive definite; elsewhere (far from
     rest, an arm whose spring is softer than its load's geometric softening) K + mu K_track, with mu raised until
@@ -463,12 +471,128 @@ def vehicle_equilibrium(vehicle, lever="constant", tol=1e-12):
             key="station", value=labels[i])
     if not res <= 1e3 * tol:
         raise EquilibriumError(f"vehicle {vehicle.name!r}: no static equilibrium found (residual {res:.3g})")
-    if np.any(f <= 0.0):
-        i = int(np.argmin(f))
-        raise EquilibriumError(f"vehicle {vehicle.name!r}: station {labels[i]} would lift off at rest "
-                               f"(track load {f[i]:.4g} N); allowed: a hull whose CG lies within the stations' support")
+    _lift_off_check(vehicle, labels, f)
     eqs = [_equilibrium_at(s, lever, float(ph), float(fi - s.unsprung_mass_kg * g)) for s, ph, fi in zip(st, phi, f)]
     # the full 3 + N residual, for the record: the arms' balances hold to Brent's tolerance
     arm_res = [abs(arm.residual(ph, z)) / (weight * arm.L) for arm, ph, z in zip(arms, phi, a @ p)]
     return VehicleEquilibrium(height_m=float(p[0]), pitch_rad=float(p[1]), roll_rad=float(p[2]), stations=tuple(eqs),
                               residual=max(res, max(arm_res)))
+
+
+def as_built_vertical(pitch, roll):
+    """The vertical e_z in the hull frame at hull pitch ``pitch`` and roll ``roll`` [rad] (R = R_y R_x, yaw held;
+    docs/vehicle.md, "The vehicle as built"): (-sin theta, cos theta sin psi, cos theta cos psi)."""
+    return np.array([-math.sin(pitch), math.cos(pitch) * math.sin(roll), math.cos(pitch) * math.cos(roll)])
+
+
+def as_built_levers(pitch, roll, b):
+    """d z / d(theta, psi) [m/rad] of hull points ``b`` (N, 3) in the hull frame at attitude (pitch, roll):
+    e_z . (e_theta x b) and e_z . (e_x x b), with e_theta = (0, cos psi, -sin psi) the pitch axis."""
+    r = as_built_vertical(pitch, roll)
+    e_t = np.array([0.0, math.cos(roll), -math.sin(roll)])
+    return np.cross(e_t, b) @ r, np.cross([1.0, 0.0, 0.0], b) @ r
+
+
+def vehicle_equilibrium_as_built(vehicle, lever="constant", tol=1e-13):
+    """Whole-vehicle statics of the vehicle as built (docs/vehicle.md, "The vehicle as built: statics").
+
+    Every static wheel centre is the hull point b_i = (x_i, y_i, -cg_height_m) (the pivots are where the arms put
+    them there), so the track loads follow from the hull's pose alone: with Z the CG's height above the wheel
+    centres' level on unloaded tracks and R = R_y(theta) R_x(psi), F_i = k_t,i (-(Z + e_z . R b_i)). The hull
+    balances ``sum (F_i - m_i g) [1, dz_i/dtheta, dz_i/dpsi] = [M_h g, 0, 0]`` (3 equations in Z, theta, psi;
+    Newton's method with the Jacobian by central differences, from the level pose), then each arm its own load
+    about its pivot with the lever turned by the attitude, ``(F_i - m_i g) L (cos theta cos psi sin rho +
+    sin theta cos rho) = T_i(phi)``, rho = alpha + phi (the first stable balance in the stroke, Brent's method).
+    Errors as :func:`vehicle_equilibrium`'s, and for a hull that would tip on its tracks (a pose whose stiffness
+    is not positive definite: a CG too high for the tracks' support).
+    """
+    _check_lever(lever)
+    h = getattr(vehicle, "cg_height_m", None)
+    if h is None:
+        raise ParameterError(f"vehicle {vehicle.name!r}: geometry = 'as-built' needs cg_height_m in [vehicle] (the CG's "
+                             "height above the wheel centres at static [m]; docs/formats.md)", key="cg_height_m", value=None)
+    placed = vehicle.stations
+    n = len(placed)
+    g = vehicle.gravity_mps2
+    st = [p.station for p in placed]
+    x = np.array([p.x_m for p in placed])
+    y = np.array([p.y_m for p in placed])
+    b = np.column_stack([x, y, np.full(n, -float(h))])
+    mg = np.array([s.unsprung_mass_kg for s in st]) * g
+    kt = np.array([s.track_stiffness_n_per_m for s in st])
+    weight = vehicle.hull_mass_kg * g
+    span = max(float(np.ptp(x)), float(np.ptp(y)), 1e-3)
+    _support_check(vehicle, x, y)
+    scale = np.array([weight, weight * span, weight * span])
+
+    def loads(p):
+        return kt * -(p[0] + b @ as_built_vertical(p[1], p[2]))
+
+    def residual(p):
+        w = loads(p) - mg
+        lt, lp = as_built_levers(p[1], p[2], b)
+        return np.array([w.sum() - weight, w @ lt, w @ lp]) / scale
+
+    steps = np.array([1e-6, 1e-7, 1e-7])
+
+    def jacobian(p):
+        cols = []
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = steps[j]
+            cols.append((residual(p + e) - residual(p - e)) / (2 * steps[j]))
+        return np.array(cols).T
+
+    p = np.array([-float(np.mean((weight / n + mg) / kt)) + h, 0.0, 0.0])
+    for _ in range(_HULL_ITERATIONS):
+        r = residual(p)
+        if np.max(np.abs(r)) <= tol:
+            break
+        p = p - np.linalg.solve(jacobian(p), r)
+    r = residual(p)
+    labels = [pp.label for pp in placed]
+    if not np.max(np.abs(r)) <= 1e3 * tol:
+        raise EquilibriumError(f"vehicle {vehicle.name!r}: no static equilibrium of the vehicle as built found "
+                               f"(residual {np.max(np.abs(r)):.3g})")
+    stiffness = -jacobian(p) * scale[:, None]
+    if np.min(np.linalg.eigvalsh(0.5 * (stiffness + stiffness.T))) <= 0.0:
+        raise EquilibriumError(f"vehicle {vehicle.name!r}: cg_height_m = {h:g}: the hull as built would tip on its "
+                               "tracks (its static stiffness is not positive definite); allowed: a CG low enough for the "
+                               "tracks' support", key="cg_height_m", value=h)
+    f = loads(p)
+    _lift_off_check(vehicle, labels, f)
+    rz_l, rx_l = math.cos(p[1]) * math.cos(p[2]), math.sin(p[1])  # the arm lever's sin rho and cos rho factors
+    eqs = []
+    for i, s in enumerate(st):
+        w_i = float(f[i] - mg[i])
+        phi = _turned_arm_balance(s, lever, w_i, rz_l, rx_l, labels[i], vehicle.name)
+        eqs.append(_equilibrium_at(s, lever, phi, w_i))
+    return VehicleEquilibrium(height_m=float(p[0]), pitch_rad=float(p[1]), roll_rad=float(p[2]), stations=tuple(eqs),
+                              residual=float(np.max(np.abs(r))))
+
+
+def _turned_arm_balance(s, lever, w, sin_factor, cos_factor, label, name):
+    """phi [rad] where one arm of the vehicle as built balances its load ``w`` [N] about its pivot with the lever
+    L (sin_factor sin rho + cos_factor cos rho) (the arm turned by the hull's attitude): the first place in the
+    stroke where the load's moment less the spring's falls through zero, refined by Brent's method."""
+    L, alpha = s.arm_length_m, s.arm_angle_rebound_rad
+
+    def residual(phi):
+        rho = alpha + phi
+        return w * L * (sin_factor * np.sin(rho) + cos_factor * np.cos(rho)) - np.asarray(
+            spring_moment_at(phi, s, lever), dtype=float)
+
+    grid = np.linspace(0.0, s.bump_stop_angle_rad, 4001)
+    g = residual(grid)
+    down = np.nonzero((g[:-1] > 0.0) & (g[1:] <= 0.0))[0]
+    if down.size == 0:
+        stop = "rebound" if not g[0] > 0.0 else "bump"
+        carried = "more than its load even at full rebound" if stop == "rebound" else "less than its load even at the bump stop"
+        raise EquilibriumError(
+            f"vehicle {name!r}: station {label} has no balance inside its stroke (0 to "
+            f"{math.degrees(s.bump_stop_angle_rad):.2f} deg) at the resting attitude of the vehicle as built: its spring "
+            f"carries {carried} (arm load {w:.4g} N), so the arm would rest on its {stop} stop; allowed: springs whose "
+            "static balance lies inside the stroke", key="station", value=label)
+    i = int(down[0])
+    return float(brent_root(lambda p: float(residual(p)), float(grid[i]), float(grid[i + 1]), xtol=1e-15,
+                            rtol=4 * np.finfo(float).eps, maxiter=200))

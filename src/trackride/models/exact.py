@@ -38,7 +38,9 @@ class ExactModel(LumpedModel):
         :mod:`trackride.physics.assembly`), each track's potential relative to its static
         compression, each gas potential int_0^phi_l (T_l - T_st) dphi, the stops' potential,
         and with ``gravity=True`` the potential of the restored gravity moments.
-        Conserved when c = 0 and the inputs are constant.
+        Conserved when c = 0 and the inputs are constant. As built (``geometry``), the wheels' kinetic energy
+        is that of their velocity in space and the static loads' potential is -W_i (z_i - (its linear part at
+        static)), the potential whose gradient are the turned levers' terms.
         """
         from scipy.integrate import quad
 
@@ -50,6 +52,7 @@ class ExactModel(LumpedModel):
         H = self.H
         inertia = [H[asm.H_MASS], H[asm.H_IY], H[asm.H_IX]][:nh]
         energy = 0.5 * (qd_hull**2 * np.array(inertia)).sum(axis=1)
+        as_built = self.geometry == "as-built"
         for i, st in enumerate(self.stations):
             r = self.S[i]
             a = np.array([1.0, -r[asm.R_X], r[asm.R_Y]][:nh])
@@ -57,8 +60,13 @@ class ExactModel(LumpedModel):
             phi_l = q_arm[:, i]
             L_phi = r[asm.R_L] * np.sin(r[asm.R_RHO] + phi_l)
             m, L = r[asm.R_ML], r[asm.R_L]
-            energy += 0.5 * m * (v_hull**2 + 2 * L_phi * v_hull * qd_arm[:, i] + L**2 * qd_arm[:, i] ** 2)
-            rise = q_hull @ a + L * (np.cos(r[asm.R_RHO]) - np.cos(r[asm.R_RHO] + phi_l)) - W[:, i]
+            if as_built:  # the wheel's kinetic energy and its static load's potential (docs/vehicle.md, as built)
+                kinetic, rise_w, lin = _as_built_wheel(r, H, Z, n, i)
+                energy += 0.5 * m * kinetic - r[asm.R_W] * (rise_w - lin)
+                rise = rise_w - W[:, i]
+            else:
+                energy += 0.5 * m * (v_hull**2 + 2 * L_phi * v_hull * qd_arm[:, i] + L**2 * qd_arm[:, i] ** 2)
+                rise = q_hull @ a + L * (np.cos(r[asm.R_RHO]) - np.cos(r[asm.R_RHO] + phi_l)) - W[:, i]
             k, s0 = r[asm.R_KT], r[asm.R_S0]
             if self.laws[i]["track"].code == 0:
                 energy += 0.5 * k * rise**2
@@ -80,7 +88,28 @@ class ExactModel(LumpedModel):
                 kk = r[asm.R_KSTOP]
                 energy += 0.5 * kk * (np.maximum(r[asm.R_PHI_REB] - phi_l, 0.0) ** 2
                                       + np.maximum(phi_l - r[asm.R_PHI_BUMP], 0.0) ** 2)
-            if self.gravity:
+            if self.gravity and not as_built:
                 rho = r[asm.R_RHO]
                 energy += r[asm.R_W] * L * (np.cos(rho + phi_l) - np.cos(rho) + phi_l * np.sin(rho))
         return energy
+
+
+def _as_built_wheel(row, H, Z, n, i):
+    """Station i's wheel as built at states Z (k, n_states): (|v|^2 [m^2/s^2], its rise from static [m], the
+    rise's linear part at static, the levers of the static balance times the coordinates [m]). The velocity is
+    e_z Z' + omega x b + b_phi phi' in the hull frame (docs/vehicle.md, "The vehicle as built")."""
+    nq = n + 3
+    phi, rate = Z[:, nq + i], Z[:, i]
+    zd, thd, psd = Z[:, n], Z[:, n + 1], Z[:, n + 2]
+    th, ps = H[asm.H_TH0] + Z[:, nq + n + 1], H[asm.H_PSI0] + Z[:, nq + n + 2]
+    L, rho = row[asm.R_L], row[asm.R_RHO]
+    b = np.stack([row[asm.R_X] - L * (np.sin(rho + phi) - np.sin(rho)), np.full_like(phi, row[asm.R_Y]),
+                  row[asm.R_BZ] - L * (np.cos(rho + phi) - np.cos(rho))], axis=1)
+    b_phi = np.stack([-L * np.cos(rho + phi), np.zeros_like(phi), L * np.sin(rho + phi)], axis=1)
+    e_z = np.stack([-np.sin(th), np.cos(th) * np.sin(ps), np.cos(th) * np.cos(ps)], axis=1)
+    omega = np.stack([psd, thd * np.cos(ps), -thd * np.sin(ps)], axis=1)
+    v = e_z * zd[:, None] + np.cross(omega, b) + b_phi * rate[:, None]
+    rise = Z[:, nq + n] + (e_z * b).sum(axis=1) - row[asm.R_ZW0]
+    lin = (Z[:, nq + n] + row[asm.R_H0T] * Z[:, nq + n + 1] + row[asm.R_H0P] * Z[:, nq + n + 2]
+           + row[asm.R_H0F] * phi)
+    return (v * v).sum(axis=1), rise, lin

@@ -14,7 +14,12 @@ station: the hull's bounce only, hull mass = the station's sprung mass) or a
 * ``stops``: whether the rebound and bump stops act (elastic, see :mod:`trackride.station`);
 * ``lever``: "constant" (the paper's L_o) or "mechanism" (f1(phi), the true strut lever);
 * ``gravity``: restore the gravity terms the paper drops (False = the paper's form);
-* ``series_terms``: terms of the series K(phi_l) (state-space model only).
+* ``series_terms``: terms of the series K(phi_l) (state-space model only);
+* ``geometry``: "notes" (the conventions of docs/vehicle.md, the paper-level form) or "as-built" (a vehicle's
+  mechanism as built: the wheels placed by the arms' swing and the hull's finite rotation, their fore-aft and
+  lateral inertia, the static attitude; docs/vehicle.md, "The vehicle as built"). As built needs the vehicle's
+  ``cg_height_m`` and ``gravity=True`` (the static loads' turned levers are its terms); its wheel kinematics
+  are exact in both variants (the series of Eqs. 13-14 is the notes' reading).
 
 Its force laws (track, stops, damper) are objects of :mod:`trackride.physics.laws`, one
 set per station in ``model.laws``; a model built with ``laws=`` takes them as given.
@@ -51,6 +56,28 @@ def _option(name, value):
     return check_option(MODEL_OPTIONS[name], value)
 
 
+def _geometry(value, plant, gravity, station_types):
+    """The ``geometry`` option checked against the plant: as built is a vehicle's (its hull turns) with its
+    ``cg_height_m`` and the gravity terms on."""
+    from ..options import GEOMETRIES_LUMPED
+
+    if value not in GEOMETRIES_LUMPED:
+        raise ParameterError(f"geometry = {value!r}: allowed values for the lumped models are "
+                             f"{', '.join(GEOMETRIES_LUMPED)}", key="geometry", value=value)
+    if value == "as-built":
+        if isinstance(plant, station_types):
+            raise ParameterError("geometry = 'as-built': a single station has no hull rotation to build; allowed "
+                                 "for a vehicle (a station runs the notes' geometry)", key="geometry", value=value)
+        if getattr(plant, "cg_height_m", None) is None:
+            raise ParameterError(f"vehicle {plant.name!r}: geometry = 'as-built' needs cg_height_m in [vehicle] (the "
+                                 "CG's height above the wheel centres at static [m]; docs/formats.md)",
+                                 key="cg_height_m", value=None)
+        if gravity is not True:
+            raise ParameterError(f"gravity = {gravity!r}: geometry = 'as-built' carries the static loads through the "
+                                 "turned levers (allowed: gravity = True)", key="gravity", value=gravity)
+    return value
+
+
 def _station_laws(station, eq, contact, stops):
     """The default laws of one station: the track of ``contact``, elastic stops (or none), the linear damper."""
     if stops:
@@ -68,9 +95,10 @@ class LumpedModel:
     variant = None  # assembly.VARIANT_SERIES or VARIANT_EXACT, set by the subclasses
 
     def __init__(self, plant, *, contact="bilateral", stops=True, lever="constant", gravity=False, series_terms=5,
-                 laws=None):
+                 laws=None, geometry="notes"):
         from ..params.station import STATION_TYPES
 
+        self.geometry = _geometry(geometry, plant, gravity, STATION_TYPES)
         self.contact = _option("contact", contact)
         self.stops = _option("stops", stops)
         self.lever_mode = _option("lever", lever)
@@ -89,7 +117,7 @@ class LumpedModel:
         else:
             self.is_vehicle = True
             self.vehicle = plant
-            self.static = plant.equilibrium_for(self.lever_mode)
+            self.static = plant.equilibrium_for(self.lever_mode, self.geometry)
             placed = [(p.station, p.x_m, p.y_m) for p in plant.stations]
             eqs = list(self.static.stations)
             nh, hull = 3, (plant.hull_mass_kg, plant.pitch_inertia_kgm2, plant.roll_inertia_kgm2)
@@ -113,7 +141,9 @@ class LumpedModel:
         self.S = np.zeros((self.n_stations, asm.N_ROW))
         for i, ((st, x, y), eq, lw) in enumerate(zip(placed, eqs, self.laws)):
             self._fill_row(self.S[i], st, eq, x, y, lw)
-        self._work = np.empty(64 + 2 * self.n_stations)
+        if self.geometry == "as-built":
+            self._fill_as_built()
+        self._work = np.empty(asm.work_size(self.n_stations) + 64)
         self._labels()
         if not self.is_vehicle:  # the single station's names, as in the paper's notation
             s, eq = self.station, self.eq
@@ -135,6 +165,8 @@ class LumpedModel:
     @property
     def options(self) -> dict:
         out = {"contact": self.contact, "stops": self.stops, "lever": self.lever_mode, "gravity": self.gravity}
+        if self.geometry != "notes":
+            out["geometry"] = self.geometry
         if self.variant == asm.VARIANT_SERIES:
             out["series_terms"] = self.series_terms
         return out
@@ -169,6 +201,20 @@ class LumpedModel:
         row[a.R_LEVER] = a.LEVER_MECHANISM if self.lever_mode == "mechanism" else a.LEVER_CONSTANT
         row[a.R_GRAVITY] = 1.0 if self.gravity else 0.0
         row[a.R_NTERMS] = self.series_terms
+
+    def _fill_as_built(self):
+        """The hull's static attitude and each row's as-built fields (assembly R_BZ .. R_ZW0): the static wheel
+        centre (x_i, y_i, -cg_height_m) in the hull frame and its height's levers at the static pose, from the
+        right-hand side's own functions (so that the static balance it leaves out is exactly that of its terms)."""
+        a = asm
+        self.H[a.H_GEOM] = a.GEOMETRY_AS_BUILT
+        self.H[a.H_TH0], self.H[a.H_PSI0] = self.static.pitch_rad, self.static.roll_rad
+        z0 = np.zeros(self.n_states)
+        for row in self.S:
+            row[a.R_BZ] = -self.vehicle.cg_height_m
+            row[a.R_ZW0] = 0.0
+            row[a.R_ZW0] = a.as_built_wheel_rise(row, self.H, z0, self.n_stations + 3 + self.n_stations, 0.0)
+            row[a.R_H0T], row[a.R_H0P], row[a.R_H0F] = a.as_built_levers(row, self.H, z0, 2 * self.n_stations + 3, 0.0)
 
     def _labels(self):
         n, nh = self.n_stations, self.nh

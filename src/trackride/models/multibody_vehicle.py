@@ -127,7 +127,7 @@ PLACEMENT_TOLERANCE_M = 1e-9
 LOAD_LEVERS = ("swung", "hull", "lumped")
 #: The vehicle's geometry (module docstring): the lumped models' conventions, or the mechanism as built. Each gives
 #: the budget switches' defaults ``(load_levers, wheels_at_cg_height, level_hull)``.
-GEOMETRIES = {"notes": ("lumped", True, True), "physical": ("swung", False, False)}
+GEOMETRIES = {"notes": ("lumped", True, True), "physical": ("swung", False, False), "as-built": ("swung", False, False)}
 _PLACEMENT_ITERATIONS = 30
 
 
@@ -194,9 +194,11 @@ class MultibodyVehicle:
     contact, stops : as for the other models
     step_s : generalized-alpha time step [s]
     link_mass_kg : mass of each piston [kg] (the rods are massless links)
-    pivot_z_m : height of every pivot above the hull CG, in the hull frame [m]
+    pivot_z_m : height of every pivot above the hull CG, in the hull frame [m], where the vehicle gives no
+        ``cg_height_m`` (with it, each pivot sits where its arm puts the static wheel centre cg_height_m below
+        the CG: the vehicle file's geometry, as the lumped models' as-built geometry has it)
     spectral_radius, newton_tolerance : generalized-alpha settings
-    geometry : "notes" (default) or "physical": the lumped models' conventions of
+    geometry : "notes" (default) or "physical" (also called "as-built"): the lumped models' conventions of
         docs/vehicle.md (contact under the static wheel point, the static lever arms, the
         wheels at the CG's height, the hull resting level on a ground inclined by its static
         attitude), or the mechanism as built (contact under the swung wheel, levers turning
@@ -263,6 +265,11 @@ class MultibodyVehicle:
         self.contact, self.stops = contact, stops
         self.step_s, self.link_mass = float(step_s), float(link_mass_kg)
         self.pivot_z_m = _number(pivot_z_m, "pivot_z_m")
+        #: the vehicle's CG height above its static wheel centres [m] (physical geometry: every static wheel centre
+        #: at (x_i, y_i, -cg_height_m) in the hull frame, each pivot where its arm puts it there); None: the pivots
+        #: at pivot_z_m
+        h = getattr(vehicle, "cg_height_m", None)
+        self.cg_height_m = None if (h is None or wheels_at_cg_height) else _number(h, "vehicle.cg_height_m")
         self.spectral_radius, self.newton_tolerance = float(spectral_radius), float(newton_tolerance)
         self.tracks = [track_law(contact, s.track_stiffness_n_per_m) for s in self.stations]
         self.stop_laws = [ElasticStops(s.stop_stiffness, 0.0, s.bump_stop_angle_rad) for s in self.stations]
@@ -279,6 +286,8 @@ class MultibodyVehicle:
         L cos(alpha + phi) above it, which puts its static wheel centre there (see :meth:`_ground_z`)."""
         if self.wheels_at_cg_height:
             return self._arm_drop(phi)
+        if self.cg_height_m is not None:  # the static wheel centres cg_height_m below the CG
+            return self._arm_drop(phi) - self.cg_height_m
         return np.full(self.n, self.pivot_z_m)
 
     def _ground_z(self, z_free, phi):
@@ -456,7 +465,7 @@ class MultibodyVehicle:
         lumped = getattr(self.vehicle, "equilibrium_for", None)
         try:
             if lumped is not None:  # start from the lumped whole-vehicle statics: the resting pose of an uneven vehicle
-                eq = lumped("mechanism")
+                eq = lumped("mechanism", "as-built") if self.cg_height_m is not None else lumped("mechanism")
                 phi = np.array([e.phi_st_rad for e in eq.stations])
                 if self.level_hull:  # and the ground inclined by its attitude (a start: the placement corrects it)
                     self.ground_slope_rad = np.array([eq.pitch_rad, eq.roll_rad], dtype=float)
@@ -478,11 +487,17 @@ class MultibodyVehicle:
             off = np.abs(static.wheel_x_m - self.x_m)
             if self.wheels_at_cg_height:
                 off = np.append(off, np.abs(static.wheel_z_m))
+            elif self.cg_height_m is not None:
+                off = np.append(off, np.abs(static.wheel_z_m + self.cg_height_m))
             if self.level_hull:  # the hull's attitude in space, as the height it gives the farthest wheel
                 off = np.append(off, reach * np.abs([static.hull_pitch_rad, static.hull_roll_rad]))
             if np.max(off) <= PLACEMENT_TOLERANCE_M:
                 return placements, static
-            phi = static.phi_st_rad
+            if self.cg_height_m is None:
+                phi = static.phi_st_rad
+            else:  # the wheels at the file's height: moving every pivot to its solved angle overshoots (the loads
+                # follow the wheels' heights), so half the way
+                phi = 0.5 * (phi + static.phi_st_rad)
             if self.level_hull:  # incline the ground by what the hull still pitches and rolls on it
                 self.ground_slope_rad = self.ground_slope_rad + [static.hull_pitch_rad, static.hull_roll_rad]
         raise ParameterError(

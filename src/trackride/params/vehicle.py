@@ -12,6 +12,7 @@ position, front first::
     track_width_m = 2.8             # centre-to-centre of the two tracks
     driver_x_m = 2.0                # driver's seat, forward of the CG
     driver_y_m = 0.5                # left of the centre line
+    cg_height_m = 0.7               # optional: CG above the wheel centres at static (geometry = "as-built")
     station_file = "representative-mbt"   # template: a station file (relative to this file) or a preset
     [[vehicle.station]]
     x_m = 2.4                       # wheel centre at static, forward of the CG
@@ -53,6 +54,8 @@ _NUMBER_KEYS = {
     "driver_x_m": "finite",
     "driver_y_m": "finite",
 }
+#: Optional number keys: the CG's height above the static wheel centres [m] (the lumped models' as-built geometry).
+_OPTIONAL_NUMBER_KEYS = ("cg_height_m",)
 _TEXT_KEYS = ("name", "source", "station_file")
 _ENTRY_KEYS = ("x_m", "sides", "station_file")
 
@@ -83,8 +86,15 @@ class Vehicle:
     stations: tuple
     source: str = ""
     template: str = ""
+    #: Height of the hull's CG above the wheel centres at static [m], in the hull frame (every static wheel centre
+    #: at (x_i, y_i, -cg_height_m) from the CG); None where the file gives none (then only the notes' geometry).
+    cg_height_m: float | None = None
 
     def __post_init__(self):
+        h = self.cg_height_m
+        if h is not None and (isinstance(h, bool) or not isinstance(h, (int, float)) or not math.isfinite(h)):
+            raise ParameterError(f"vehicle {self.name!r}: cg_height_m = {h!r}: allowed a finite number [m]",
+                                 key="cg_height_m", value=h)
         for key, allowed in _NUMBER_KEYS.items():
             v = getattr(self, key)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or (
@@ -140,15 +150,28 @@ class Vehicle:
 
         return vehicle_equilibrium(self, "mechanism")
 
-    def equilibrium_for(self, lever: str):
-        """Whole-vehicle statics for ``lever`` = "constant" or "mechanism"."""
+    def equilibrium_for(self, lever: str, geometry: str = "notes"):
+        """Whole-vehicle statics for ``lever`` = "constant" or "mechanism" and ``geometry`` = "notes" or
+        "as-built" (:func:`trackride.statics.vehicle_equilibrium_as_built`; needs ``cg_height_m``)."""
+        if geometry == "as-built":
+            return self._as_built_equilibrium(lever)
         return self.equilibrium if lever == "constant" else self._mechanism_equilibrium
+
+    def _as_built_equilibrium(self, lever):
+        from ..statics import vehicle_equilibrium_as_built
+
+        cache = self.__dict__.setdefault("_as_built_cache", {})
+        if lever not in cache:
+            cache[lever] = vehicle_equilibrium_as_built(self, lever)
+        return cache[lever]
 
     def to_file_mapping(self) -> dict:
         """The vehicle as a ``[vehicle]`` table with every station's full ``[station]`` keys (no template needed)."""
         out = {"name": self.name, "source": self.source}
         for key in _NUMBER_KEYS:
             out[key] = getattr(self, key)
+        if self.cg_height_m is not None:
+            out["cg_height_m"] = self.cg_height_m
         entries = []
         for p in self.stations:
             entry = {"x_m": p.x_m, "sides": [p.side]}
@@ -169,7 +192,7 @@ def vehicle_from_mapping(table: dict, origin: str = "vehicle", base_dir: Path | 
     if not isinstance(table, dict):
         raise ParameterError(f"{origin}: [vehicle] must be a table, got {type(table).__name__}", key="vehicle",
                              value=type(table).__name__)
-    allowed = list(_NUMBER_KEYS) + list(_TEXT_KEYS) + ["station"]
+    allowed = list(_NUMBER_KEYS) + list(_OPTIONAL_NUMBER_KEYS) + list(_TEXT_KEYS) + ["station"]
     unknown = [k for k in table if k not in allowed]
     if unknown:
         raise ParameterError(f"{origin}: unknown key {unknown[0]!r} in [vehicle]; allowed keys: {', '.join(allowed)}",
@@ -181,6 +204,7 @@ def vehicle_from_mapping(table: dict, origin: str = "vehicle", base_dir: Path | 
         if key in table and not isinstance(table[key], str):
             raise ParameterError(f"{origin}: {key} = {table[key]!r}: must be text", key=key, value=table[key])
     kw = {key: _number(origin, key, table[key]) for key in _NUMBER_KEYS}
+    kw.update({key: _number(origin, key, table[key]) for key in _OPTIONAL_NUMBER_KEYS if key in table})
     entries = table.get("station")
     if not isinstance(entries, list) or not entries or not all(isinstance(e, dict) for e in entries):
         raise ParameterError(f"{origin}: [[vehicle.station]] entries missing (one per axle position, front first)",

@@ -51,7 +51,7 @@ from .laws import stop_moment, track_force
 from .parts import SPRING_GAS, SPRING_TORSION, damper_law_force, pchip_eval, telescopic_geometry, torsion_bar_moment
 from .series import gravity_series_stiffness_k, secant_factor, series_stiffness, track_series_stiffness_k
 
-__all__ = ["rhs", "station_outputs", "track_compression", "track_compression_at", "hull_rise_at", "N_OUT", "OUT_NAMES", "OK", "FAIL_DEAD_POINT", "FAIL_VOLUME", "FAIL_STEP",
+__all__ = ["rhs", "rhs_as_built", "as_built_wheel_rise", "as_built_levers", "station_outputs", "track_compression", "track_compression_at", "hull_rise_at", "N_OUT", "OUT_NAMES", "OK", "FAIL_DEAD_POINT", "FAIL_VOLUME", "FAIL_STEP",
            "FAIL_NONFINITE", "N_ROW", "MAX_TERMS", "N_HULL", "work_size", "outputs"]
 
 # ---- station row layout ------------------------------------------------------------------
@@ -66,7 +66,12 @@ MAX_TERMS = 40
 MAX_KNOTS, MAX_DAMPER_KNOTS = 32, 16
 R_TAB = R_COEF + MAX_TERMS  # spring table: angles [rad], moments [N m], slopes, MAX_KNOTS each
 R_DTAB = R_TAB + 3 * MAX_KNOTS  # damper table: velocities [m/s], forces [N], slopes, MAX_DAMPER_KNOTS each
-N_ROW = R_DTAB + 3 * MAX_DAMPER_KNOTS
+# the as-built geometry (docs/vehicle.md, "The vehicle as built"): the static wheel centre's height in the hull
+# frame (-cg_height_m) [m]; the static wheel height's derivatives by pitch, roll and arm rotation in the static
+# attitude [m/rad]; the static wheel centre's height in space above the CG [m]
+R_BZ = R_DTAB + 3 * MAX_DAMPER_KNOTS
+R_H0T, R_H0P, R_H0F, R_ZW0 = range(R_BZ + 1, R_BZ + 5)
+N_ROW = R_ZW0 + 1
 VARIANT_SERIES, VARIANT_EXACT = 0, 1
 LEVER_CONSTANT, LEVER_MECHANISM = 0, 1
 #: Where a station's controlled damper acts (its compression coordinate and lever): along the hydro-gas strut
@@ -74,7 +79,11 @@ LEVER_CONSTANT, LEVER_MECHANISM = 0, 1
 #: carried as its equivalent at the wheel centre (travel L phi, lever L; c = c_theta / L^2).
 DGEOM_STRUT, DGEOM_TELESCOPIC, DGEOM_WHEEL = 0, 1, 2
 # ---- hull vector layout -------------------------------------------------------------------
-H_NH, H_MASS, H_IY, H_IX, N_HULL = range(5)
+#: H_GEOM: the geometry (GEOMETRY_NOTES or GEOMETRY_AS_BUILT); H_TH0, H_PSI0: the hull's static pitch and roll in
+#: space [rad] (as-built: the states are measured from them)
+H_NH, H_MASS, H_IY, H_IX, H_GEOM, H_TH0, H_PSI0, N_HULL = range(8)
+#: The lumped models' geometry: the conventions of the notes (docs/vehicle.md) or the mechanism as built.
+GEOMETRY_NOTES, GEOMETRY_AS_BUILT = 0, 1
 
 # ---- status codes -------------------------------------------------------------------------
 OK, FAIL_DEAD_POINT, FAIL_VOLUME, FAIL_STEP, FAIL_NONFINITE = 0, 1, 2, 3, 4
@@ -212,11 +221,50 @@ def hull_rise_at(row, nh, z, q0):
 
 @kernel
 def track_compression_at(z, w, H, S, i):
-    """Station ``i``'s track compression [m] at state ``z`` (the layout of :func:`rhs`) and ground inputs ``w``."""
+    """Station ``i``'s track compression [m] at state ``z`` (the layout of :func:`rhs`) and ground inputs ``w``
+    (either geometry: the argument of the track law in :func:`rhs`)."""
     n = S.shape[0]
     nh = int(H[H_NH])
     nq = n + nh
+    if H[H_GEOM] == GEOMETRY_AS_BUILT:
+        return S[i, R_S0] - (as_built_wheel_rise(S[i], H, z, nq + n, z[nq + i]) - w[i])
     return track_compression(S[i], z[nq + i], hull_rise_at(S[i], nh, z, nq + n), w[i])
+
+
+# ---- the vehicle as built (docs/vehicle.md, "The vehicle as built") -----------------------------------------
+# Hull frame: x forward, y left, z up from the CG. The hull's attitude in space is R = R_y(theta) R_x(psi)
+# (z-y-x angles, yaw held), theta = theta_0 + the pitch state, psi = psi_0 + the roll state.
+
+
+@kernel(inline=True)
+def swung_wheel_place(row, phi_l):
+    """Budget item 1, the arm's swing moves the contact point: the wheel centre in the hull frame [m], where the
+    arm has swung it, (b_x, b_z) = (x_i, z_i) + d(rho + phi_l) - d(rho) with d(rho) = (-L sin rho, -L cos rho) the
+    wheel from its pivot, and its rate per arm rotation d b / d phi = (-L cos, L sin)(rho + phi_l) [m/rad]."""
+    L = row[R_L]
+    s, c = math.sin(row[R_RHO] + phi_l), math.cos(row[R_RHO] + phi_l)
+    return row[R_X] - L * (s - row[R_SIN_RHO]), row[R_BZ] - L * (c - row[R_COS_RHO]), -L * c, L * s
+
+
+@kernel(inline=True)
+def turned_vertical(H, theta, psi):
+    """Budget items 2 and 4, the hull's rotation (from its static attitude, item 4) turns the loaded wheels and
+    arms: the vertical e_z in the hull frame, R^T e_z = (-sin theta, cos theta sin psi, cos theta cos psi), and
+    cos psi, sin psi (the pitch axis in the hull frame is (0, cos psi, -sin psi)); ``theta``, ``psi`` the pitch
+    and roll states [rad]."""
+    th, ps = H[H_TH0] + theta, H[H_PSI0] + psi
+    ct, st, cp, sp = math.cos(th), math.sin(th), math.cos(ps), math.sin(ps)
+    return -st, ct * sp, ct * cp, cp, sp
+
+
+@kernel(inline=True)
+def as_built_wheel_rise(row, H, z, q0, phi_l):
+    """Budget items 1, 2 and 4 in the track: the wheel centre's rise in space from static [m], Z + e_z . R b - z_w0,
+    with the hull's coordinates at ``z[q0:q0 + 3]`` (its height moves with the hull's rotation at the wheel's
+    current place b, not its static x_i)."""
+    bx, bz, _, _ = swung_wheel_place(row, phi_l)
+    rx, ry, rz, _, _ = turned_vertical(H, z[q0 + 1], z[q0 + 2])
+    return z[q0] + rx * bx + ry * row[R_Y] + rz * bz - row[R_ZW0]
 
 
 @kernel(inline=True)
@@ -256,13 +304,194 @@ def _lever_vector(row, nh, a, o):
 
 
 def work_size(n_stations):
-    """Length of the workspace :func:`rhs` needs for ``n_stations`` stations."""
-    return _W_FIXED + 2 * n_stations
+    """Length of the workspace :func:`rhs` needs for ``n_stations`` stations (either geometry)."""
+    return _W_FIXED + _W_PER_STATION * n_stations
 
 
 # workspace layout of rhs: reduced mass matrix (3x3), right-hand side, lever vector, station terms,
-# hull accelerations, then the arms' generalized forces and levers (N each)
+# hull accelerations, then per station: notes, the arm's generalized force and lever (N each); as-built, the
+# arm's generalized force, its coupling to the hull's accelerations (3) and to the velocity terms (N x 5)
 _W_M, _W_B, _W_A, _W_T, _W_ACC, _W_FIXED = 0, 9, 12, 15, 19, 22
+_W_PER_STATION = 5
+
+
+@kernel(inline=True)
+def _solve_hull(work, nh):
+    """The reduced hull system (nh <= 3) in ``work`` by Gaussian elimination without pivoting: it is symmetric
+    positive definite (the hull's kinetic energy with the arms free)."""
+    for j in range(nh):
+        for k in range(j + 1, nh):
+            f = work[_W_M + 3 * k + j] / work[_W_M + 4 * j]
+            for c in range(j, nh):
+                work[_W_M + 3 * k + c] -= f * work[_W_M + 3 * j + c]
+            work[_W_B + k] -= f * work[_W_B + j]
+    for j in range(nh - 1, -1, -1):
+        v = work[_W_B + j]
+        for c in range(j + 1, nh):
+            v -= work[_W_M + 3 * j + c] * work[_W_ACC + c]
+        work[_W_ACC + j] = v / work[_W_M + 4 * j]
+
+
+@kernel(inline=True)
+def _finish(z, work, n, nh, out):
+    """The hull's accelerations from ``work`` and the coordinates' rates from ``z`` into ``out``; the status
+    (FAIL_NONFINITE where a derivative is not finite)."""
+    nq = n + nh
+    for j in range(nh):
+        out[n + j] = work[_W_ACC + j]
+    for k in range(nq):
+        out[nq + k] = z[k]
+    for k in range(2 * nq):
+        if not math.isfinite(out[k]):
+            return FAIL_NONFINITE
+    return OK
+
+
+@kernel(inline=True)
+def arm_moment(row, phi_l, rate, u_c, u_f):
+    """(moment [N m], status): the suspension's moments on the arm about static, less the track's: the spring's
+    variation, the controlled damper and actuator, the arm's rotary damping and the stops (as in
+    :func:`station_forces`)."""
+    x, f1, d_spring, status = spring_state(row, phi_l)
+    if status != OK:
+        return 0.0, status
+    _, rate_lever, lever = damper_coordinate(row, phi_l, x, f1)
+    strut = damper(row, row[R_C] + u_c, rate_lever * rate) + u_f
+    q = -d_spring - strut * lever - row[R_CROT] * rate
+    q += stop_moment(int(row[R_STOPS]), phi_l, row[R_KSTOP], row[R_PHI_REB], row[R_PHI_BUMP])
+    return q, OK
+
+
+@kernel(inline=True)
+def hull_jacobian(bx, by, bz, cp, sp):
+    """The wheel centre's velocity per pitch and roll rate in the hull frame, e_theta x b and e_x x b with
+    e_theta = (0, cos psi, -sin psi): (t_x, t_y, t_z, p_y, p_z) [m/rad] (p_x = 0); per bounce rate it is e_z."""
+    return cp * bz + sp * by, -sp * bx, -cp * bx, -bz, by
+
+
+@kernel(inline=True)
+def wheel_levers(rx, ry, rz, tx, ty, tz, py, pz, dbx, dbz):
+    """Budget items 1, 2 and 4: the wheel centre's rise per pitch, roll and arm rotation [m/rad], e_z . (J
+    column), with e_z = (rx, ry, rz) in the hull frame: the levers of its vertical loads about the CG and the
+    pivot, where the arm has swung it and the hull has turned it."""
+    return rx * tx + ry * ty + rz * tz, ry * py + rz * pz, rx * dbx + rz * dbz
+
+
+@kernel
+def as_built_levers(row, H, z, q0, phi_l):
+    """(d z_w / d theta, d z_w / d psi, d z_w / d phi) [m/rad] of one station's wheel centre as built at the hull
+    coordinates ``z[q0:q0 + 3]`` and arm rotation ``phi_l`` (:func:`wheel_levers`)."""
+    bx, bz, dbx, dbz = swung_wheel_place(row, phi_l)
+    rx, ry, rz, cp, sp = turned_vertical(H, z[q0 + 1], z[q0 + 2])
+    tx, ty, tz, py, pz = hull_jacobian(bx, row[R_Y], bz, cp, sp)
+    return wheel_levers(rx, ry, rz, tx, ty, tz, py, pz, dbx, dbz)
+
+
+@kernel(inline=True)
+def turned_levers(row, W, d_f, h_t, h_p, h_f):
+    """Budget items 1, 2 and 4 in the loads: the generalized forces of the track force F = W + dF and the wheel's
+    weight (W = F_st - m g) with the levers where the arm has swung the wheel and the hull has turned it, less the
+    static balance (W times the static levers, balanced by the hull's weight and the spring's static moment):
+    (pitch [N m], roll [N m], arm [N m]); the bounce force is dF (its lever is 1)."""
+    return (d_f * h_t + W * (h_t - row[R_H0T]), d_f * h_p + W * (h_p - row[R_H0P]),
+            d_f * h_f + W * (h_f - row[R_H0F]))
+
+
+@kernel(inline=True)
+def wheel_inertia(bx, by, bz, dbx, dbz, cp, sp, thd, psd, rate):
+    """Budget item 3, the wheels' fore-aft and lateral inertia: the velocity-product part c of the wheel centre's
+    acceleration in the hull frame, a = J q'' + b_phi phi'' + c with J = [e_z, e_theta x b, e_x x b] (the
+    columns of :func:`rhs_as_built`), omega = (psi', theta' cos psi, -theta' sin psi) the hull's angular
+    velocity in its own frame:
+
+        c = (d e_theta / dt) theta' x b + b_phiphi phi'^2 + 2 omega x b_phi phi' + omega x (omega x b)
+
+    with d e_theta / dt = (0, -sin psi, -cos psi) psi' and b_phiphi = (L sin, 0, L cos)(rho + phi) = (b_phi,z, 0,
+    -b_phi,x). Returns (c_x, c_y, c_z) [m/s^2]."""
+    tp = thd * psd
+    cx = (-sp * bz + cp * by) * tp + dbz * rate * rate
+    cy = -cp * bx * tp
+    cz = sp * bx * tp - dbx * rate * rate
+    wx, wy, wz = psd, thd * cp, -thd * sp
+    cx += 2.0 * wy * dbz * rate
+    cy += 2.0 * (wz * dbx - wx * dbz) * rate
+    cz += -2.0 * wy * dbx * rate
+    vx, vy, vz = wy * bz - wz * by, wz * bx - wx * bz, wx * by - wy * bx
+    cx += wy * vz - wz * vy
+    cy += wz * vx - wx * vz
+    cz += wx * vy - wy * vx
+    return cx, cy, cz
+
+
+@kernel
+def rhs_as_built(z, w, u, H, S, work, out):
+    """dz/dt of the vehicle as built (docs/vehicle.md, "The vehicle as built"); :func:`rhs`'s arguments and
+    state layout, the hull's pitch and roll measured from its static attitude H[H_TH0], H[H_PSI0].
+
+    Kane's form of Lagrange's equations for the hull (mass M_h, inertias I_y, I_x; x, y and yaw held) and point
+    wheels of mass m_i at b_i(phi_i) in the hull frame, every vector in the hull frame:
+
+        diag(M_h, I_y, I_x) q'' + sum_i m_i J_i^T a_i = Q_h,    m_i b_phi,i . a_i = Q_i,
+        a_i = J_i q'' + b_phi,i phi_i'' + c_i
+
+    J_i = [e_z, e_theta x b_i, e_x x b_i], Q the generalized forces of :func:`turned_levers` and
+    :func:`arm_moment`. The arms are eliminated as in :func:`rhs` (|b_phi| = L):
+
+        [D + sum m_i J_i^T P_i J_i] q'' = Q_h - sum_i [m_i J_i^T P_i c_i + k_i Q_i / L^2],   P_i = I - b_phi b_phi^T / L^2
+        phi_i'' = (Q_i - m_i (k_i . q'' + b_phi . c_i)) / (m_i L^2),   k_i = J_i^T b_phi,i
+    """
+    n = S.shape[0]
+    nq = n + 3
+    q0 = nq + n
+    for k in range(_W_FIXED):
+        work[k] = 0.0
+    work[_W_M] = H[H_MASS]
+    work[_W_M + 4] = H[H_IY]
+    work[_W_M + 8] = H[H_IX]
+    thd, psd = z[n + 1], z[n + 2]
+    rx, ry, rz, cp, sp = turned_vertical(H, z[q0 + 1], z[q0 + 2])
+    for i in range(n):
+        row = S[i]
+        phi_l, rate = z[nq + i], z[i]
+        q_arm, status = arm_moment(row, phi_l, rate, u[2 * i], u[2 * i + 1])
+        if status != OK:
+            return status
+        bx, bz, dbx, dbz = swung_wheel_place(row, phi_l)
+        by = row[R_Y]
+        rise = z[q0] + rx * bx + ry * by + rz * bz - row[R_ZW0]
+        d_f = track_force(int(row[R_TRACK]), row[R_S0] - (rise - w[i]), row[R_KT]) - row[R_KT] * row[R_S0]
+        tx, ty, tz, py, pz = hull_jacobian(bx, by, bz, cp, sp)
+        h_t, h_p, h_f = wheel_levers(rx, ry, rz, tx, ty, tz, py, pz, dbx, dbz)
+        m_t, m_p, m_f = turned_levers(row, row[R_W], d_f, h_t, h_p, h_f)
+        q_arm += m_f
+        cx, cy, cz = wheel_inertia(bx, by, bz, dbx, dbz, cp, sp, thd, psd, rate)
+        L2 = row[R_L] * row[R_L]
+        m = row[R_ML]
+        k0, k1, k2 = h_f, tx * dbx + tz * dbz, pz * dbz  # J^T b_phi (p_x = 0)
+        kc = dbx * cx + dbz * cz
+        base = _W_FIXED + _W_PER_STATION * i
+        work[base], work[base + 1], work[base + 2], work[base + 3], work[base + 4] = q_arm, k0, k1, k2, kc
+        # J^T c and J^T J (r . r = 1)
+        jc0, jc1, jc2 = rx * cx + ry * cy + rz * cz, tx * cx + ty * cy + tz * cz, py * cy + pz * cz
+        jj01, jj02 = h_t, h_p
+        jj11, jj12, jj22 = tx * tx + ty * ty + tz * tz, ty * py + tz * pz, py * py + pz * pz
+        work[_W_B] += d_f - m * (jc0 - k0 * kc / L2) - k0 * q_arm / L2
+        work[_W_B + 1] += m_t - m * (jc1 - k1 * kc / L2) - k1 * q_arm / L2
+        work[_W_B + 2] += m_p - m * (jc2 - k2 * kc / L2) - k2 * q_arm / L2
+        work[_W_M] += m * (1.0 - k0 * k0 / L2)
+        work[_W_M + 1] += m * (jj01 - k0 * k1 / L2)
+        work[_W_M + 2] += m * (jj02 - k0 * k2 / L2)
+        work[_W_M + 4] += m * (jj11 - k1 * k1 / L2)
+        work[_W_M + 5] += m * (jj12 - k1 * k2 / L2)
+        work[_W_M + 8] += m * (jj22 - k2 * k2 / L2)
+    work[_W_M + 3], work[_W_M + 6], work[_W_M + 7] = work[_W_M + 1], work[_W_M + 2], work[_W_M + 5]
+    _solve_hull(work, 3)
+    for i in range(n):
+        row = S[i]
+        base = _W_FIXED + _W_PER_STATION * i
+        kq = work[base + 1] * work[_W_ACC] + work[base + 2] * work[_W_ACC + 1] + work[base + 3] * work[_W_ACC + 2]
+        out[i] = (work[base] - row[R_ML] * (kq + work[base + 4])) / (row[R_ML] * row[R_L] * row[R_L])
+    return _finish(z, work, n, 3, out)
 
 
 @kernel
@@ -273,6 +502,8 @@ def rhs(z, w, u, H, S, work, out):
     (added damping [N s/m], actuator force [N]), ``H`` hull vector, ``S`` (N, N_ROW),
     ``work`` a scratch array of :func:`work_size` (N) (no allocation per call).
     """
+    if H[H_GEOM] == GEOMETRY_AS_BUILT:
+        return rhs_as_built(z, w, u, H, S, work, out)
     n = S.shape[0]
     nh = int(H[H_NH])
     nq = n + nh
@@ -301,19 +532,7 @@ def rhs(z, w, u, H, S, work, out):
             work[_W_B + j] += aj * (d_f - centripetal - l_phi / L2 * q_i)
             for k in range(nh):
                 work[_W_M + 3 * j + k] += red * aj * work[_W_A + k]
-    # the reduced hull system (nh <= 3) by Gaussian elimination without pivoting: it is
-    # symmetric positive definite (the hull's kinetic energy with the arms free)
-    for j in range(nh):
-        for k in range(j + 1, nh):
-            f = work[_W_M + 3 * k + j] / work[_W_M + 4 * j]
-            for c in range(j, nh):
-                work[_W_M + 3 * k + c] -= f * work[_W_M + 3 * j + c]
-            work[_W_B + k] -= f * work[_W_B + j]
-    for j in range(nh - 1, -1, -1):
-        v = work[_W_B + j]
-        for c in range(j + 1, nh):
-            v -= work[_W_M + 3 * j + c] * work[_W_ACC + c]
-        work[_W_ACC + j] = v / work[_W_M + 4 * j]
+    _solve_hull(work, nh)
     for i in range(n):
         row = S[i]
         _lever_vector(row, nh, work, _W_A)
@@ -321,14 +540,7 @@ def rhs(z, w, u, H, S, work, out):
         for j in range(nh):
             aq += work[_W_A + j] * work[_W_ACC + j]
         out[i] = (work[q_off + i] - row[R_ML] * work[l_off + i] * aq) / (row[R_ML] * row[R_L] * row[R_L])
-    for j in range(nh):
-        out[n + j] = work[_W_ACC + j]
-    for k in range(nq):
-        out[nq + k] = z[k]
-    for k in range(2 * nq):
-        if not math.isfinite(out[k]):
-            return FAIL_NONFINITE
-    return OK
+    return _finish(z, work, n, nh, out)
 
 
 #: Per-station output columns of :func:`station_outputs`, in order, with their units.
@@ -351,10 +563,11 @@ N_OUT = len(OUT_NAMES)
 
 
 @kernel
-def station_outputs(row, phi_l, rate, hull_rise, w, u_c, u_f, out):
+def station_outputs(row, phi_l, rate, rise, w, u_c, u_f, out):
     """One station's signals at one state (the order of :data:`OUT_NAMES`); NaN where not assembled.
 
-    The wheel rise is absolute (hull rise at the station plus X_phi) [m]. The strut columns are those of
+    ``rise`` is the wheel centre's rise from static [m] (notes: the hull's rise at the station plus X_phi; as
+    built: :func:`as_built_wheel_rise`), an output as it is and the track's compression with ``w``. The strut columns are those of
     the controlled damper's line (the hydro-gas strut; a telescopic damper's compression from full rebound;
     a rotary damper's equivalent at the wheel centre, L phi); gas pressure and gas force are NaN on a
     torsion-bar station. The actuator power is the power the actuator delivers to the damper's motion,
@@ -373,8 +586,7 @@ def station_outputs(row, phi_l, rate, hull_rise, w, u_c, u_f, out):
         pressure, gas, along = math.nan, math.nan, 0.0
         spring = bar_moment(row, row[R_PHIST] + phi_l)
     damp = damper(row, row[R_C] + u_c, xdot)
-    rise = hull_rise + arm_wheel_rise(row, phi_l)
-    s_track = track_compression(row, phi_l, hull_rise, w)
+    s_track = row[R_S0] - (rise - w)
     out[0] = row[R_PHIST] + phi_l
     out[1] = rise
     out[2] = xd
@@ -397,8 +609,13 @@ def outputs(Z, W, U, H, S, out):
     n = S.shape[0]
     nh = int(H[H_NH])
     nq = n + nh
+    as_built = H[H_GEOM] == GEOMETRY_AS_BUILT
     for k in range(Z.shape[0]):
         for i in range(n):
             row = S[i]
-            hull_rise = hull_rise_at(row, nh, Z[k], nq + n)
-            station_outputs(row, Z[k, nq + i], Z[k, i], hull_rise, W[k, i], U[k, 2 * i], U[k, 2 * i + 1], out[k, i])
+            phi_l = Z[k, nq + i]
+            if as_built:
+                rise = as_built_wheel_rise(row, H, Z[k], nq + n, phi_l)
+            else:
+                rise = hull_rise_at(row, nh, Z[k], nq + n) + arm_wheel_rise(row, phi_l)
+            station_outputs(row, phi_l, Z[k, i], rise, W[k, i], U[k, 2 * i], U[k, 2 * i + 1], out[k, i])
