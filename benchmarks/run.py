@@ -168,6 +168,13 @@ def _vehicle_part(args, prof, run, duration, speed):
     vrows = [("vehicle, trackride.simulate -> Result (compiled path)", t_v,
               max(rms_difference(r[k], vref[k]) for k in ("bounce_acceleration_mps2", "driver_acceleration_mps2",
                                                            "pitch_acceleration_radps2")))]
+    # the same vehicle as built (issue 26: at least 50x real time); a built model, which carries its geometry
+    built = tr.ExactModel(v, geometry="as-built", lever="mechanism", gravity=True, contact="unilateral")
+    abref = tr.simulate(v, prof, model=built, rtol=1e-11, **run)
+    t_ab, r_ab = median_time(lambda: tr.simulate(v, prof, model=built, **run), args.repeats)
+    vrows.append(("vehicle as built (geometry = 'as-built'), same options", t_ab,
+                  max(rms_difference(r_ab[k], abref[k]) for k in ("bounce_acceleration_mps2", "driver_acceleration_mps2",
+                                                                   "pitch_acceleration_radps2"))))
     # the torsion-bar vehicle of 14 stations side by side (issue 16: within 1.2x of the strut vehicle)
     tb = tr.load_vehicle("torsion-bar-mbt")
     tbref = tr.simulate(tb, prof, rtol=1e-11, **opts, **run)
@@ -191,6 +198,7 @@ def _vehicle_part(args, prof, run, duration, speed):
           f"{duration:g} s at {speed:g} km/h; accuracy = worst of CG, driver and pitch acceleration vs rtol 1e-11",
           vrows, t_v, duration)
     print(f"torsion-bar vehicle / strut vehicle: {t_tb / t_v:.2f}x")
+    print(f"vehicle as built: {duration / t_ab:.0f}x real time ({t_ab / t_v:.2f}x the notes' geometry)")
     print(f"vehicle simulate() runs at {duration / t_v:.0f}x real time"
           + (f"; multibody vehicle / lumped: {t_vmb / t_v:.0f}x; notes' / physical geometry: "
              f"{t_vmb / t_vmb_physical:.2f}x" if t_vmb else ""))

@@ -24,7 +24,7 @@ RTOL_RANGE = (1e-12, 1e-3)
 #: Track contact laws and strut lever readings (physics.laws and statics use these).
 CONTACT_MODES = ("bilateral", "unilateral")
 LEVER_MODES = ("constant", "mechanism")
-#: The lumped models' geometries (the multibody vehicle's as-built one is also called physical).
+#: The lumped models' geometries (the multibody vehicle has these and "physical", its pivots at the CG's height).
 GEOMETRIES_LUMPED = ("notes", "as-built")
 
 
@@ -66,9 +66,10 @@ MODEL_OPTIONS = {
                models=("multibody",), low=1e-8, high=1e3),
         Option("geometry", "choice", "notes", "Vehicle geometry: the conventions of docs/vehicle.md (notes: contact "
                "under the static wheel point, static lever arms, no wheel height below the CG, the equations about a "
-               "level static pose) or the mechanism as built (as-built, for the multibody model also called physical: "
-               "contact under the swung wheel, levers turning with the hull, the wheels' height below the CG from the "
-               "vehicle's cg_height_m, the static attitude).", choices=("notes", "as-built", "physical"),
+               "level static pose) or the mechanism as built (as-built: contact under the swung wheel, levers turning with "
+               "the hull, the static wheels the vehicle's cg_height_m below the CG, the static attitude; physical, the "
+               "multibody vehicle only: the same with its pivots at the CG's height, the error budget's).",
+               choices=("notes", "as-built", "physical"),
                models=("multibody",)),
         Option("arm_mass_fraction", "float", 0.0, "Multibody model: share of the wheel mass in a uniform arm "
                "(0 = lumped at the wheel centre, the paper's).", models=("multibody",), low=0.0, high=0.999),

@@ -567,6 +567,7 @@ def vehicle_equilibrium_as_built(vehicle, lever="constant", tol=1e-13):
         w_i = float(f[i] - mg[i])
         phi = _turned_arm_balance(s, lever, w_i, rz_l, rx_l, labels[i], vehicle.name)
         eqs.append(_equilibrium_at(s, lever, phi, w_i))
+    _check_as_built_stable(vehicle, lever, p, b, eqs, kt, mg, weight)
     return VehicleEquilibrium(height_m=float(p[0]), pitch_rad=float(p[1]), roll_rad=float(p[2]), stations=tuple(eqs),
                               residual=float(np.max(np.abs(r))))
 
@@ -596,3 +597,40 @@ def _turned_arm_balance(s, lever, w, sin_factor, cos_factor, label, name):
     i = int(down[0])
     return float(brent_root(lambda p: float(residual(p)), float(grid[i]), float(grid[i + 1]), xtol=1e-15,
                             rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
+def _check_as_built_stable(vehicle, lever, p, b0, eqs, kt, mg, weight):
+    """Raise :class:`EquilibriumError` unless the as-built rest is stable: the Hessian of the potential energy in
+    all 3 + N coordinates (hull pose and arm angles, the pivots fixed where the rest put them; by central
+    differences of its gradient) positive definite. Steep trailing arms turned by the hull's pitch can make a
+    level balance a saddle that the suspension's compliance lets the hull tip out of."""
+    st = [pp.station for pp in vehicle.stations]
+    n = len(st)
+    rho = np.array([e.rho_l_rad for e in eqs])
+    L = np.array([s.arm_length_m for s in st])
+
+    def arm(r):
+        return np.column_stack([-L * np.sin(r), np.zeros(n), -L * np.cos(r)])
+
+    pivot = b0 - arm(rho)
+
+    def gradient(u):
+        q, phi = u[:3], u[3:]
+        b = pivot + arm(rho + phi)
+        e = as_built_vertical(q[1], q[2])
+        w = kt * -(q[0] + b @ e) - mg  # the wheel's net upward load
+        lt, lp = as_built_levers(q[1], q[2], b)
+        b_phi = np.column_stack([-L * np.cos(rho + phi), np.zeros(n), L * np.sin(rho + phi)])
+        spring = np.array([float(spring_moment_at(eq_.phi_st_rad + ph, s, lever)) for s, eq_, ph in zip(st, eqs, phi)])
+        return np.concatenate([[weight - w.sum(), -(w @ lt), -(w @ lp)], -(w * (b_phi @ e)) + spring])
+
+    u0 = np.concatenate([p, np.zeros(n)])
+    steps = np.concatenate([[1e-6, 1e-7, 1e-7], np.full(n, 1e-7)])
+    hess = np.array([(gradient(u0 + np.eye(3 + n)[j] * h) - gradient(u0 - np.eye(3 + n)[j] * h)) / (2 * h)
+                     for j, h in enumerate(steps)])
+    scale = 1.0 / np.sqrt(np.abs(np.diag(hess)))
+    if np.min(np.linalg.eigvalsh(0.5 * (hess + hess.T) * np.outer(scale, scale))) <= 0.0:
+        raise EquilibriumError(f"vehicle {vehicle.name!r}: cg_height_m = {vehicle.cg_height_m:g}: the rest of the "
+                               "vehicle as built is not stable (its potential energy is a saddle there: the hull "
+                               "would tip on its turned arms); allowed: a vehicle that rests stably as built",
+                               key="cg_height_m", value=vehicle.cg_height_m)

@@ -194,11 +194,12 @@ class MultibodyVehicle:
     contact, stops : as for the other models
     step_s : generalized-alpha time step [s]
     link_mass_kg : mass of each piston [kg] (the rods are massless links)
-    pivot_z_m : height of every pivot above the hull CG, in the hull frame [m], where the vehicle gives no
-        ``cg_height_m`` (with it, each pivot sits where its arm puts the static wheel centre cg_height_m below
-        the CG: the vehicle file's geometry, as the lumped models' as-built geometry has it)
+    pivot_z_m : height of every pivot above the hull CG, in the hull frame [m] (with ``geometry = "as-built"``
+        each pivot sits instead where its arm puts the static wheel centre the vehicle's ``cg_height_m`` below the
+        CG: the vehicle file's geometry, as the lumped models' as-built geometry has it)
     spectral_radius, newton_tolerance : generalized-alpha settings
-    geometry : "notes" (default) or "physical" (also called "as-built"): the lumped models' conventions of
+    geometry : "notes" (default), "physical" or "as-built" (the physical mechanism with the vehicle's
+        ``cg_height_m``, the reference of the lumped models' as-built geometry): the lumped models' conventions of
         docs/vehicle.md (contact under the static wheel point, the static lever arms, the
         wheels at the CG's height, the hull resting level on a ground inclined by its static
         attitude), or the mechanism as built (contact under the swung wheel, levers turning
@@ -265,11 +266,17 @@ class MultibodyVehicle:
         self.contact, self.stops = contact, stops
         self.step_s, self.link_mass = float(step_s), float(link_mass_kg)
         self.pivot_z_m = _number(pivot_z_m, "pivot_z_m")
-        #: the vehicle's CG height above its static wheel centres [m] (physical geometry: every static wheel centre
-        #: at (x_i, y_i, -cg_height_m) in the hull frame, each pivot where its arm puts it there); None: the pivots
-        #: at pivot_z_m
-        h = getattr(vehicle, "cg_height_m", None)
-        self.cg_height_m = None if (h is None or wheels_at_cg_height) else _number(h, "vehicle.cg_height_m")
+        #: the vehicle's CG height above its static wheel centres [m] with geometry = "as-built" (the physical
+        #: mechanism with every static wheel centre at (x_i, y_i, -cg_height_m) in the hull frame, each pivot where
+        #: its arm puts it there: the vehicle file's geometry); None: the pivots at pivot_z_m
+        self.cg_height_m = None
+        if geometry == "as-built":
+            h = getattr(vehicle, "cg_height_m", None)
+            if h is None:
+                raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: geometry = 'as-built' needs cg_height_m "
+                                     "in [vehicle] (the CG's height above the wheel centres at static [m]; "
+                                     "docs/formats.md)")
+            self.cg_height_m = _number(h, "vehicle.cg_height_m")
         self.spectral_radius, self.newton_tolerance = float(spectral_radius), float(newton_tolerance)
         self.tracks = [track_law(contact, s.track_stiffness_n_per_m) for s in self.stations]
         self.stop_laws = [ElasticStops(s.stop_stiffness, 0.0, s.bump_stop_angle_rad) for s in self.stations]
@@ -480,6 +487,13 @@ class MultibodyVehicle:
                         for s, p, z in zip(self.stations, phi, self._pivot_z(phi))])
         loads = np.array([(share + s.unsprung_mass_kg + self.link_mass) * g / s.track_stiffness_n_per_m for s in self.stations])
         z_free = self.track_free_z_m = float(np.mean(z_w + loads))
+        if self.cg_height_m is not None:  # as built: the ground of the lumped as-built statics, the CG resting at 0
+            from ..statics import as_built_vertical
+
+            b = np.column_stack([self.x_m, self.y_m, np.full(self.n, -self.cg_height_m)])
+            F = np.array([e.track_load_n for e in eq.stations])
+            k_t = np.array([s.track_stiffness_n_per_m for s in self.stations])
+            z_free = self.track_free_z_m = float(np.mean(b @ as_built_vertical(eq.pitch_rad, eq.roll_rad) + F / k_t))
         reach = float(np.max(np.hypot(self.x_m, self.y_m)))
         for _ in range(_PLACEMENT_ITERATIONS):
             placements = self._placements(phi, z_free)

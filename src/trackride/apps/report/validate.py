@@ -96,7 +96,7 @@ def validate(out_dir, *, station="representative-mbt", cases=None):
     out.mkdir(parents=True, exist_ok=True)
     st = load_station(station)
     cases = list(cases or default_cases())
-    model_rows, pair_rows, budget_rows = [], [], []
+    model_rows, pair_rows, budget_rows, as_built_rows = [], [], [], []
     shown_runs = {}
     t_start = time.perf_counter()
     for case in cases:
@@ -364,7 +364,7 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     out.mkdir(parents=True, exist_ok=True)
     v = load_vehicle(vehicle)
     cases = list(cases or default_vehicle_cases())
-    model_rows, pair_rows, budget_rows = [], [], []
+    model_rows, pair_rows, budget_rows, as_built_rows = [], [], [], []
     shown_runs = {}
     t_start = time.perf_counter()
     chain = list(_LUMPED_CHAIN) + [("multibody", "multibody", {}, None),
@@ -389,6 +389,7 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
         for a in ("state-space (paper)", "exact (paper form)", "exact, lever f1, gravity", "state-space best",
                   "multibody, physical geometry"):
             pair_rows.append({"case": case.label, "pair": f"{a} vs multibody", **_vehicle_pairs(runs[a], ref)})
+        as_built_rows += _as_built_pairs(v, case, kw, runs["exact, lever f1, gravity"])
         budget_rows += vehicle_budget(v, case)
         shown = shown_runs[case.label] = {k: runs[k] for k in ("state-space (paper)", "exact, lever f1, gravity",
                                                                 "multibody")}
@@ -418,6 +419,24 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
         cells = [f"{r[f'{s}_rms_difference_pct']:+.2f} / {r[f'{s}_peak_difference_pct']:+.2f} / "
                  f"{r[f'{s}_nrms_difference']:.2e}" for s in ("bounce", "driver", "pitch")]
         lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
+    lines += ["", "## The lumped vehicle as built against the multibody vehicle as built", "",
+              "The lumped exact model (lever f1, gravity) in the notes' geometry and in the as-built one (docs/vehicle.md, "
+              "\"The vehicle as built\") against the multibody vehicle with the physical mechanism at the vehicle's "
+              f"cg_height_m (geometry = 'as-built'; cg_height_m = {v.cg_height_m} m); RMS and peak differences in %, "
+              "normalised RMS of the difference.", ""]
+    if as_built_rows:
+        lines += ["| case | pair | CG rms / peak / nrms | driver rms / peak / nrms | pitch rms / peak / nrms |",
+                  "|---|---|---|---|---|"]
+        for r in as_built_rows:
+            if "error" in r:
+                lines.append(f"| {r['case']} | {r['pair']} | {r['error']} | | |")
+                continue
+            cells = [f"{r[f'{s}_rms_difference_pct']:+.2f} / {r[f'{s}_peak_difference_pct']:+.2f} / "
+                     f"{r[f'{s}_nrms_difference']:.2e}" for s in ("bounce", "driver", "pitch")]
+            lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
+    else:
+        lines.append("Not run: the vehicle file gives no cg_height_m.")
+    write_csv(out / "vehicle_as_built.csv", [r for r in as_built_rows if "error" not in r])
     lines += ["", "## Error budget: one simplification at a time (bilateral track, no stops)", "",
               "Each row adds one item of physics, from the paper's model through the multibody vehicle (notes' "
               "geometry) to the multibody vehicle with the physical geometry; its change of RMS and peak acceleration "
@@ -427,9 +446,29 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     lines += [f"![{p.stem}]({p.name})" for p in sorted(out.glob("vehicle_driver_*.png"))]
     atomic_write_text(out / "vehicle_validation.md", "\n".join(lines) + "\n")
     atomic_write_text(out / "vehicle_validation.json", json.dumps({"models": model_rows, "pairs": pair_rows,
-                                                                   "budget": budget_rows}, indent=2) + "\n")
+                                                                   "as_built": as_built_rows, "budget": budget_rows},
+                                                                  indent=2) + "\n")
     _write_html(out, "\n".join(lines) + "\n", "trackride validation: the vehicle",
                 {"vehicle": f"{v.name} ({v.n_stations} stations)", "cases": [c.label for c in cases],
                  "command": "trackride validate --vehicle"}, shown_runs, "driver_acceleration_mps2",
                 "driver's seat acceleration [m/s²]")
-    return {"models": model_rows, "pairs": pair_rows, "budget": budget_rows}
+    return {"models": model_rows, "pairs": pair_rows, "as_built": as_built_rows, "budget": budget_rows}
+
+
+def _as_built_pairs(v, case, kw, notes_run):
+    """The lumped exact vehicle (lever f1, gravity) in the notes' and the as-built geometry against the multibody
+    vehicle as built (its physical mechanism at the vehicle's cg_height_m), unilateral track, stops: one row per
+    pair; none where the vehicle gives no cg_height_m, an ``error`` row where a model cannot be built or run."""
+    from ...errors import TrackrideError
+    from ...models import build_model
+
+    if v.cg_height_m is None:
+        return []
+    try:
+        built = build_model("exact", v, lever="mechanism", gravity=True, contact="unilateral", geometry="as-built")
+        lumped = simulate(v, case.terrain, model=built, **{k: x for k, x in kw.items() if k != "contact"})
+        reference = simulate(v, case.terrain, model="multibody", geometry="as-built", **kw)
+    except TrackrideError as exc:
+        return [{"case": case.label, "pair": "as-built", "error": str(exc)}]
+    return [{"case": case.label, "pair": f"{name} vs multibody as built", **_vehicle_pairs(run, reference)}
+            for name, run in (("exact, lever f1, gravity (notes)", notes_run), ("exact as built", lumped))]
