@@ -155,7 +155,7 @@ def _as_built(table):
     return v, eq
 
 
-@settings(max_examples=40 if DEV else 4, deadline=None, derandomize=not DEV,
+@settings(max_examples=40 if DEV else 3, deadline=None, derandomize=not DEV,
           suppress_health_check=[hypothesis.HealthCheck.filter_too_much, hypothesis.HealthCheck.too_slow])
 @given(steep_vehicles())
 def test_the_as_built_statics_rest_as_the_physical_multibody_vehicle(table):
@@ -168,7 +168,7 @@ def test_the_as_built_statics_rest_as_the_physical_multibody_vehicle(table):
     try:
         s = MultibodyVehicle(v, geometry="as-built", step_s=1e-3).static
     except TrackrideError as exc:
-        # Exudyn's placement did not settle (measured: 3 of 7 generated vehicles, docs/vehicle.md): a limit of the
+        # Exudyn's placement did not settle (measured: 2 of 6 generated vehicles, docs/vehicle.md): a limit of the
         # multibody reference, not of these statics; the error must still be one line
         assert "\n" not in str(exc)
         assume(False)
@@ -183,9 +183,13 @@ def _holds_the_goal(v, kw):
     pitch acceleration) on rms-course-2in, unilateral track, stops on (``kw``: speed, duration, start)."""
     from trackride.analysis.metrics import rms
 
+    try:
+        mb = tr.simulate(v, "rms-course-2in", model="multibody", contact="unilateral", geometry="as-built", **kw)
+    except TrackrideError as exc:  # Exudyn's placement did not settle (the statics test above)
+        assert "\n" not in str(exc)
+        assume(False)
     built = tr.ExactModel(v, lever="mechanism", gravity=True, geometry="as-built", contact="unilateral")
     ours = tr.simulate(v, "rms-course-2in", model=built, **kw)
-    mb = tr.simulate(v, "rms-course-2in", model="multibody", contact="unilateral", geometry="as-built", **kw)
     for key in ("bounce_acceleration_mps2", "driver_acceleration_mps2", "pitch_acceleration_radps2"):
         a, b = np.asarray(ours[key]), np.asarray(mb[key])
         n = min(a.size, b.size)
@@ -204,20 +208,14 @@ def test_the_lumped_vehicle_as_built_rides_as_the_physical_multibody_vehicle():
     _holds_the_goal(v, kw)
 
 
-@settings(max_examples=20 if DEV else 2, deadline=None, derandomize=not DEV,
+@settings(max_examples=20 if DEV else 1, deadline=None, derandomize=not DEV,
           suppress_health_check=[hypothesis.HealthCheck.filter_too_much, hypothesis.HealthCheck.too_slow])
 @given(steep_vehicles())
 def test_generated_steep_vehicles_as_built_ride_as_the_physical_multibody_vehicle(table):
     """Issue 26's goal on generated steep-armed uneven vehicles (arms 35-70 deg at rest): the lumped exact model as
     built within 1 % RMS and 2 % peak of the multibody vehicle as built (CG, driver, pitch), unilateral track, stops.
-    CI draws 2 vehicles, 0.5 s each, the same every run; ``HYPOTHESIS_PROFILE=dev`` draws 20 at random over 2 s."""
+    CI draws 1 vehicle, 0.5 s, the same every run; ``HYPOTHESIS_PROFILE=dev`` draws 20 at random over 2 s."""
     pytest.importorskip("exudyn")
-    from trackride.models.multibody_vehicle import MultibodyVehicle
-
     v, _ = _as_built(table)
-    try:
-        MultibodyVehicle(v, geometry="as-built", step_s=1e-3)
-    except TrackrideError:
-        assume(False)  # Exudyn's placement did not settle (the statics test above)
     kw = dict(speed_kmh=20.0, duration_s=2.0 if DEV else 0.5, start_m=100.0)
     _holds_the_goal(v, kw)

@@ -34,6 +34,12 @@ The mass matrix is solved by eliminating the arms (their block is diagonal, m_i 
 
 which for one station is the 2x2 solve of Eq. (20)'s M1 (``docs/misprints.md``).
 
+The vehicle as built (``H[H_GEOM] = GEOMETRY_AS_BUILT``; docs/vehicle.md, "The vehicle as built") has its own
+right-hand side, :func:`rhs_as_built`, called by :func:`rhs`: the mechanism's exact kinematics with the hull's
+finite attitude from its static one, each term a function naming its item of the error budget
+(:func:`swung_wheel_place`, :func:`turned_vertical`, :func:`wheel_levers`, :func:`turned_levers`,
+:func:`wheel_inertia`). The notes' path does not call them.
+
 Each station is one row of the parameter matrix ``S`` (layout ``R_*`` below, filled by
 :mod:`trackride.models.lumped`); the hull is the vector ``H`` (layout ``H_*``).
 """

@@ -436,7 +436,8 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
             lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
     else:
         lines.append("Not run: the vehicle file gives no cg_height_m.")
-    write_csv(out / "vehicle_as_built.csv", [r for r in as_built_rows if "error" not in r])
+    if any("error" not in r for r in as_built_rows):
+        write_csv(out / "vehicle_as_built.csv", [r for r in as_built_rows if "error" not in r])
     lines += ["", "## Error budget: one simplification at a time (bilateral track, no stops)", "",
               "Each row adds one item of physics, from the paper's model through the multibody vehicle (notes' "
               "geometry) to the multibody vehicle with the physical geometry; its change of RMS and peak acceleration "
