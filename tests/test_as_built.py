@@ -168,7 +168,8 @@ def test_the_as_built_statics_rest_as_the_physical_multibody_vehicle(table):
     try:
         s = MultibodyVehicle(v, geometry="as-built", step_s=1e-3).static
     except TrackrideError as exc:
-        # Exudyn's placement did not settle (measured: 2 of 6 generated vehicles, docs/vehicle.md): a limit of the
+        # the multibody vehicle's placement did not settle (measured: 1 of 6 generated vehicles, which it rests
+        # elsewhere; docs/vehicle.md): a limit of the
         # multibody reference, not of these statics; the error must still be one line
         assert "\n" not in str(exc)
         assume(False)

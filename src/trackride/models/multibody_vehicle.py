@@ -495,6 +495,7 @@ class MultibodyVehicle:
             k_t = np.array([s.track_stiffness_n_per_m for s in self.stations])
             z_free = self.track_free_z_m = float(np.mean(b @ as_built_vertical(eq.pitch_rad, eq.roll_rad) + F / k_t))
         reach = float(np.max(np.hypot(self.x_m, self.y_m)))
+        relax, last_off = 0.5, math.inf
         for _ in range(_PLACEMENT_ITERATIONS):
             placements = self._placements(phi, z_free)
             static = self._solve_static(placements)[-1]
@@ -510,8 +511,11 @@ class MultibodyVehicle:
             if self.cg_height_m is None:
                 phi = static.phi_st_rad
             else:  # the wheels at the file's height: moving every pivot to its solved angle overshoots (the loads
-                # follow the wheels' heights), so half the way
-                phi = 0.5 * (phi + static.phi_st_rad)
+                # follow the wheels' heights), so part of the way: half, less where the overshoot does not shrink
+                if np.max(off) > 0.9 * last_off:
+                    relax = max(0.5 * relax, 0.05)
+                last_off = float(np.max(off))
+                phi = phi + relax * (static.phi_st_rad - phi)
             if self.level_hull:  # incline the ground by what the hull still pitches and rolls on it
                 self.ground_slope_rad = self.ground_slope_rad + [static.hull_pitch_rad, static.hull_roll_rad]
         raise ParameterError(
