@@ -64,6 +64,33 @@ def test_as_built_needs_cg_height_gravity_and_a_vehicle(station):
                                      "cg_height_m": float("nan")}})
 
 
+def test_simulate_and_the_cli_take_the_lumped_geometry(tmp_path):
+    """geometry = 'as-built' reaches the lumped models through simulate() and --geometry, as a built model does;
+    'physical' stays the multibody vehicle's, with a one-line error."""
+    from click.testing import CliRunner
+
+    from trackride.apps.cli import main
+
+    run = dict(speed_kmh=20.0, duration_s=1.0, start_m=100.0, contact="unilateral", gravity=True, lever="mechanism")
+    v = tr.load_vehicle("m113-apc")
+    a = tr.simulate(v, "rms-course-2in", model="exact", geometry="as-built", **run)
+    b = tr.simulate(v, "rms-course-2in", speed_kmh=20.0, duration_s=1.0, start_m=100.0,
+                    model=tr.ExactModel(v, geometry="as-built", contact="unilateral", gravity=True, lever="mechanism"))
+    np.testing.assert_array_equal(a["driver_acceleration_mps2"], b["driver_acceleration_mps2"])
+    assert a.inputs["geometry"] == "as-built"
+    notes = tr.simulate(v, "rms-course-2in", model="exact", **run)
+    assert "geometry" not in notes.inputs and not np.array_equal(notes["pitch_rad"], a["pitch_rad"])
+    with pytest.raises(ParameterError) as err:
+        tr.simulate(v, "rms-course-2in", model="exact", geometry="physical", **run)
+    assert "geometry" in str(err.value) and "\n" not in str(err.value)
+    res = CliRunner().invoke(main, ["simulate", "--vehicle", "m113-apc", "--terrain", "rms-course-2in", "--speed-kmh",
+                                    "20", "--duration-s", "1", "--start-m", "100", "--model", "exact", "--contact",
+                                    "unilateral", "--gravity", "--lever", "mechanism", "--geometry", "as-built",
+                                    "--out", str(tmp_path / "run")])
+    assert res.exit_code == 0, res.output
+    assert tr.rerun(tmp_path / "run").inputs["geometry"] == "as-built"
+
+
 def test_every_vehicle_preset_gives_its_cg_height():
     from trackride.params.vehicle import vehicle_preset_names
 

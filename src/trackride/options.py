@@ -70,7 +70,7 @@ MODEL_OPTIONS = {
                "the hull, the static wheels the vehicle's cg_height_m below the CG, the static attitude; physical, the "
                "multibody vehicle only: the same with its pivots at the CG's height, the error budget's).",
                choices=("notes", "as-built", "physical"),
-               models=("multibody",)),
+               models=("state-space", "exact", "multibody")),
         Option("arm_mass_fraction", "float", 0.0, "Multibody model: share of the wheel mass in a uniform arm "
                "(0 = lumped at the wheel centre, the paper's).", models=("multibody",), low=0.0, high=0.999),
     )

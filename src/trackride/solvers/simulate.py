@@ -369,8 +369,8 @@ def prepare(plant, terrain, *, speed_kmh, duration_s, start_m=0.0, model="state-
 
         return run
     if mdl is None:
-        lumped = {k: v for k, v in options.items() if k in ("series_terms", "contact", "stops", "lever", "gravity")
-                  and v is not None}
+        lumped = {k: v for k, v in options.items() if k in ("series_terms", "contact", "stops", "lever", "gravity",
+                                                             "geometry") and v is not None}
         if name != "state-space":
             lumped.pop("series_terms", None)
         mdl = build_model(name, plant, **lumped)
