@@ -281,6 +281,8 @@ def fit_pce(factors, order, x_train, y_train, x_test, y_test, *, bootstrap=200, 
     rng = np.random.default_rng(seed)
     x_train, y_train = np.asarray(x_train, float), np.asarray(y_train, float)
     pce = PCE(factors, order, x_train, y_train)
+    if len(y_test) < 2:
+        raise ValueError(f"{len(y_test)} held-out runs completed: the surrogate cannot be tested")
     pred = pce.predict(x_test)
     err = pred - np.asarray(y_test, float)
     sd_test = float(np.std(y_test, ddof=1)) if len(y_test) > 1 else math.nan

@@ -50,6 +50,10 @@ def analyse(study, plan, rows) -> dict:
         name = o["name"]
         y = _output_values(rows, name)
         res = {"kind": o["kind"], "course": o["course"], "unit": o["unit"], "failed": int(np.sum(~np.isfinite(y)))}
+        finite = y[np.isfinite(y)]
+        sizes = _convergence_sizes(len(finite), 8)
+        res["mean_convergence"] = {"n": sizes, "mean": [float(np.mean(finite[:n])) for n in sizes],
+                                   "sd": [float(np.std(finite[:n], ddof=1)) for n in sizes]}
         st = [r.get(f"{name}.status") for r in rows]
         censored = {s: st.count(s) for s in ("at or below", "not reached") if s in st}
         if censored:
@@ -82,6 +86,12 @@ def analyse(study, plan, rows) -> dict:
             ok = np.isfinite(y)
             tr, ho = (role == "train") & ok, (role == "holdout") & ok
             res["statistics_real_runs"] = methods.statistics(y[ok], bootstrap=boot, confidence=conf, seed=seed)
+            terms = math.comb(d + study["order"], study["order"])
+            if tr.sum() < 2 * terms or ho.sum() < 2:
+                res["indices_note"] = (f"only {int(tr.sum())} training and {int(ho.sum())} held-out runs completed; "
+                                       f"a surrogate of {terms} terms needs {2 * terms} and 2: no surrogate")
+                summary["outputs"][name] = res
+                continue
             fit = methods.fit_pce(factors, study["order"], values[tr], y[tr], values[ho], y[ho],
                                   bootstrap=min(boot, 200), confidence=conf, seed=seed)
             res["statistics"], res["indices"], res["holdout"] = fit["statistics"], fit["indices"], fit["holdout"]
@@ -100,10 +110,6 @@ def analyse(study, plan, rows) -> dict:
         else:
             res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
             res["statistics_of"] = f"{study['sampler']} Monte Carlo sample"
-        finite = y[np.isfinite(y)]
-        sizes = _convergence_sizes(len(finite), 8)
-        res["mean_convergence"] = {"n": sizes, "mean": [float(np.mean(finite[:n])) for n in sizes],
-                                   "sd": [float(np.std(finite[:n], ddof=1)) for n in sizes]}
         summary["outputs"][name] = res
     return summary
 
