@@ -63,11 +63,14 @@ def goal(args):
         print(f"{name} [{res['unit']}]: mean {s['mean']['value']:.2f} [{s['mean']['low']:.2f}, {s['mean']['high']:.2f}], "
               f"5-95 %: {s['q05']['value']:.2f} [{s['q05']['low']:.2f}, {s['q05']['high']:.2f}] to "
               f"{s['q95']['value']:.2f} [{s['q95']['low']:.2f}, {s['q95']['high']:.2f}]; censored {res.get('censored', {})}")
-        h = res["holdout"]
-        print(f"  surrogate: {res['surrogate']['terms']} terms, {res['surrogate']['training_runs']} training samples; "
-              f"held out {h['n']}: RMSE {h['rmse']:.3g} {res['unit']} ({100 * h['rmse_over_sd']:.3g} % of sd), "
-              f"max {h['max_abs_error']:.3g}, Q2 {h['q2']:.3f}")
-        for f, v in res["indices"].items():
+        if "indices_note" in res:
+            print(f"  {res['indices_note']}")
+        if "holdout" in res:
+            h = res["holdout"]
+            print(f"  surrogate: {res['surrogate']['terms']} terms, {res['surrogate']['training_runs']} training samples;"
+                  f" held out {h['n']}: RMSE {h['rmse']:.3g} {res['unit']} ({100 * h['rmse_over_sd']:.3g} % of sd), "
+                  f"max {h['max_abs_error']:.3g}, Q2 {h['q2']:.3f}")
+        for f, v in res.get("indices", {}).items():
             print(f"  {f:28s} S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}]  "
                   f"ST {v['ST']:.3f} [{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
 

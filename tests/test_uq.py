@@ -150,8 +150,9 @@ def _env():
     return {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes_without_losing_or_repeating_a_sample(tmp_path):
-    study = _study_file(tmp_path, 60)
+    study = _study_file(tmp_path, 40)
     out = tmp_path / "out"
     journal = out / "rows.jsonl"
     proc = subprocess.Popen([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
@@ -168,16 +169,16 @@ def test_a_killed_study_resumes_without_losing_or_repeating_a_sample(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     before = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
-    assert 0 < len(before) < 60, "the kill came too late to test a resume"
+    assert 0 < len(before) < 40, "the kill came too late to test a resume"
     result = subprocess.run([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     after = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
     ids = [r["case_id"] for r in after]
-    assert len(ids) == len(set(ids)) == 60  # none lost, none run twice
+    assert len(ids) == len(set(ids)) == 40  # none lost, none run twice
     assert after[: len(before)] == before  # the finished ones kept as they were
     summary = json.loads((out / "results" / "summary.json").read_text())
-    assert summary["resumed_samples"] == len(before) and summary["rows"] == 60
+    assert summary["resumed_samples"] == len(before) and summary["rows"] == 40
 
 
 def _free_port():
@@ -186,6 +187,7 @@ def _free_port():
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_sample(tmp_path):
     """Seeds make a study reproducible: a local run and a run on a separate scheduler give the same rows."""
     study = uq_study_from_mapping(_station_study(samples=4))

@@ -60,7 +60,13 @@ def analyse(study, plan, rows) -> dict:
             res["censored"] = censored
             res["censored_note"] = ("speeds at or below the lowest grid speed, or not reached up to the top one, are "
                                     "recorded as that grid speed: widen speeds_kmh until these counts are zero")
-        if method == "sobol":
+        constant = len(finite) > 1 and np.ptp(finite) <= 1e-12 * max(1.0, float(np.max(np.abs(finite))))
+        if constant:  # no variance to share out: indices of rounding noise would mean nothing
+            res["indices_note"] = (f"every completed sample gives {finite[0]:.6g} {o['unit']}: no variance, no "
+                                   "indices" + (" (a censored value: see censored)" if censored else ""))
+            res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
+            res["statistics_of"] = "all completed samples"
+        elif method == "sobol":
             base = methods.saltelli_base_rows(len(y), d)
             res["statistics"] = methods.statistics(y[base], bootstrap=boot, confidence=conf, seed=seed)
             res["statistics_of"] = "the A and B matrices of the Saltelli design (independent draws)"
@@ -180,7 +186,7 @@ def _figures(study, rows, summary, folder):
             for f in study["factors"]:
                 ax2.semilogx(runs, [c[f["name"]]["S1"] for c in conv["indices"]], marker="o", ms=3, label=f"S1 {f['name']}")
                 ax2.semilogx(runs, [c[f["name"]]["ST"] for c in conv["indices"]], ls="--", lw=0.8)
-            ax2.set_xlabel("real runs of the estimate")
+            ax2.set_xlabel("samples of the estimate")
             ax2.set_ylabel("index (S1 solid, ST dashed)")
             ax2.legend(fontsize=6)
         else:
