@@ -311,3 +311,21 @@ def test_an_iso8608_factor_draws_a_realisation_per_sample_and_outputs_on_one_run
     powers = [r["absorbed-power:iso-C"] for r in rows]
     assert len(set(powers)) == 3 and all(p > 0 for p in powers)  # a new realisation per seed
     assert again[0]["absorbed-power:iso-C"] == powers[0]
+
+
+def test_morris_elementary_effects_of_a_linear_function_are_its_slopes():
+    """y = sum c_i x_i with x_i ~ U(0, 1): every elementary effect of x_i is c_i per unit x, and Morris's grid
+    spans the 0.5-99.5 % quantiles, so mu*_i = |c_i| (0.995 - 0.005) and sigma_i = 0."""
+    from trackride.apps.uq.methods import MORRIS_QUANTILES, design, morris_indices
+
+    slopes = {"damping_ns_per_m": 3.0, "charging_pressure_pa": -1.5, "track_stiffness_n_per_m": 0.25}
+    study = uq_study_from_mapping(_station_study(method="morris", samples=10, terrain=[], parameter=[
+        {"key": k, "distribution": "uniform", "low": 0.0, "high": 1.0} for k in slopes]))
+    plan = design(study)
+    y = plan["values"] @ np.array(list(slopes.values()))
+    res = morris_indices(study["factors"], plan["u"], y, bootstrap=50, levels=study["levels"])
+    span = MORRIS_QUANTILES[1] - MORRIS_QUANTILES[0]
+    for k, c in slopes.items():
+        assert res[k]["mu_star"] == pytest.approx(abs(c) * span, rel=1e-9)
+        assert res[k]["mu"] == pytest.approx(c * span, rel=1e-9)
+        assert res[k]["sigma"] == pytest.approx(0.0, abs=1e-9)
