@@ -1,6 +1,7 @@
 """The measured runs of docs/uq.md: the goal study of issue 28 with a surrogate, and the cost of a sample.
 
     .venv/bin/python benchmarks/uq.py goal [--out out/bench-uq] [--samples 150] [--order 2] [--workers 2]
+    .venv/bin/python benchmarks/uq.py saltelli [--out out/bench-uq-saltelli] [--samples 64] [--pce out/bench-uq]
     .venv/bin/python benchmarks/uq.py station [--out out/bench-uq-station] [--samples 10000] [--workers 2]
 
 ``goal``: the preset MBT vehicle (representative-mbt-vehicle) with seven uncertain
@@ -11,6 +12,10 @@ fore and aft, the driver +-0.2 m fore and aft. Outputs: the 6 W speed on rms-cou
 and the 2.5 g speed on halfround-8in, by a PCE fitted to real runs (method pce). Prints the
 wall time, the number of real runs, the held-out error, the 5-95 % intervals and the
 indices with their bootstrap intervals.
+
+``saltelli``: the same parameters and the 6 W speed by Saltelli sampling of the real model (N
+base samples, N (7 + 2) samples), the long check of the surrogate's indices: prints both
+and whether their intervals overlap.
 
 ``station``: a Monte Carlo study of the representative-mbt station (damping and charging
 pressure uncertain, the absorbed power at 40 km/h on rms-course-2in) through ``trackride
@@ -24,6 +29,7 @@ import argparse
 import json
 import time
 import warnings
+from pathlib import Path
 
 import trackride as tr
 from trackride.apps.uq import run_uq, uq_study_from_mapping
@@ -34,7 +40,7 @@ def _band(key, base, frac=None, abs_=None, **extra):
     return {"key": key, "distribution": "uniform", "low": lo, "high": hi, **extra}
 
 
-def goal_study(samples, order, workers):
+def goal_study(samples, order, workers, method="pce", shock=True):
     v = tr.load_vehicle("representative-mbt-vehicle")
     st = v.stations[0].station
     params = [_band("hull_mass_kg", v.hull_mass_kg, 0.05), _band("charging_pressure_pa", st.charging_pressure_pa, 0.05),
@@ -45,8 +51,8 @@ def goal_study(samples, order, workers):
     # the 30 Hz shock peak stays near 1.2 g from 20 to 100 km/h, so 2.5 g is "not reached" (censored at 80 km/h)
     outputs = [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": [70.0, 80.0, 90.0, 100.0, 120.0],
                 "tol_kmh": 0.2},
-               {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [20.0, 50.0, 80.0]}]
-    return uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "method": "pce", "samples": samples,
+               {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": [20.0, 50.0, 80.0]}][: 2 if shock else 1]
+    return uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "method": method, "samples": samples,
                                   "order": order, "seed": 28, "bootstrap": 200, "workers": workers,
                                   "parameter": params, "output": outputs}, "goal")
 
@@ -75,6 +81,29 @@ def goal(args):
                   f"ST {v['ST']:.3f} [{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
 
 
+def saltelli(args):
+    """The goal study's 6 W speed by Saltelli sampling on the real model, to check the surrogate's indices."""
+    study = goal_study(args.samples, args.order, args.workers, method="sobol", shock=False)
+    t0 = time.perf_counter()
+    summary = run_uq(study, args.out, n_workers=args.workers)
+    wall = time.perf_counter() - t0
+    print(f"Saltelli study: N = {args.samples} base samples, {summary['rows']} samples, {summary['runs']} real runs, "
+          f"wall time {wall:.0f} s")
+    pce = json.loads((Path(args.pce) / "results" / "summary.json").read_text()) if args.pce else None
+    name = "ride-speed-6w:rms-course-2in"
+    res = summary["outputs"][name]
+    s = res["statistics"]
+    print(f"{name}: mean {s['mean']['value']:.2f}, 5-95 %: {s['q05']['value']:.2f} to {s['q95']['value']:.2f}")
+    for f, v in res.get("indices", {}).items():
+        line = (f"  {f:28s} Saltelli S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}]  "
+                f"ST {v['ST']:.3f} [{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
+        if pce:
+            p = pce["outputs"][name]["indices"][f]
+            overlap = all(max(v[f"{k}_low"], p[f"{k}_low"]) <= min(v[f"{k}_high"], p[f"{k}_high"]) for k in ("S1", "ST"))
+            line += f" | PCE S1 {p['S1']:.3f} ST {p['ST']:.3f} {'intervals overlap' if overlap else 'DISAGREE beyond intervals'}"
+        print(line)
+
+
 def station(args):
     from trackride.apps.uq.methods import design
     from trackride.apps.uq.plant import _case, _terrains, sample_plant
@@ -96,12 +125,21 @@ def station(args):
         values = dict(zip(names, row))
         plant = sample_plant(study, values)
         cases.append(_case(plant, _terrains(study, plant, values)["rms-course-2in"], 40.0, dict(study["options"])))
+    # simulate_many in its own batches of 256, each result reduced to its absorbed power and dropped (10 000 Results
+    # of a 27 s run at 1 kHz would hold ~40 GB; a first attempt holding them all was killed by the OOM killer)
+    from trackride.analysis.ride import absorbed_power
+
     t0 = time.perf_counter()
+    bad = 0
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        results = simulate_many(cases)
+        for i in range(0, len(cases), 256):
+            for r in simulate_many(cases[i:i + 256]):
+                if isinstance(r, Exception):
+                    bad += 1
+                else:
+                    absorbed_power(r["bounce_acceleration_mps2"], study["options"]["sample_hz"])
     t_many = time.perf_counter() - t0
-    bad = sum(isinstance(r, Exception) for r in results)
     print(f"station study: {summary['rows']} samples ({summary['resumed_samples']} resumed), uq {t_uq:.1f} s on "
           f"{args.workers} Dask workers; simulate_many of the same {len(cases)} cases in one process {t_many:.1f} s "
           f"({bad} failed); ratio uq / simulate_many = {t_uq / t_many:.2f}")
@@ -109,7 +147,8 @@ def station(args):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("part", choices=("goal", "station"))
+    ap.add_argument("part", choices=("goal", "saltelli", "station"))
+    ap.add_argument("--pce", default=None, help="saltelli: the goal study's output folder, to compare its indices")
     ap.add_argument("--out", default=None)
     ap.add_argument("--samples", type=int, default=None)
     ap.add_argument("--order", type=int, default=2)
@@ -118,6 +157,9 @@ def main():
     if args.part == "goal":
         args.out, args.samples = args.out or "out/bench-uq", args.samples or 150
         goal(args)
+    elif args.part == "saltelli":
+        args.out, args.samples = args.out or "out/bench-uq-saltelli", args.samples or 64
+        saltelli(args)
     else:
         args.out, args.samples = args.out or "out/bench-uq-station", args.samples or 10000
         station(args)
