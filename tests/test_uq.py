@@ -198,6 +198,13 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
     procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
+        deadline = time.monotonic() + 120  # a loaded machine takes seconds to start the scheduler; bounded
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                time.sleep(0.2)
         procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
                                        "--no-dashboard"], env=_env(), stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL))
