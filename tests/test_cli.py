@@ -254,7 +254,7 @@ def test_ride_limit_at_or_below_the_lowest_speed(tmp_path):
 def test_help_summaries_are_not_cut_off():
     r = CliRunner().invoke(main, ["--help"])
     commands = r.output.split("Commands:")[1].strip().splitlines()
-    assert len(commands) == len(main.commands) == 11  # with explore and optimize
+    assert len(commands) == len(main.commands) == 12  # with explore, optimize and uq
     for line in commands:
         assert not line.rstrip().endswith("..."), line
 

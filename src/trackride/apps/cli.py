@@ -477,7 +477,7 @@ def sweep(config, out_dir, scheduler, workers, figures, time_limit_s):
 
 
 
-@main.command(short_help="Uncertainty of ride limits: Monte Carlo, Sobol', Morris, PCE on Dask (resumable).")
+@main.command(short_help="Uncertainty of ride limits (Sobol', PCE; resumable, on Dask).")
 @click.argument("study", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="Output folder (resumable).")
 @click.option("--workers", type=click.IntRange(1, 256), default=None, help="Worker processes of the local cluster "
