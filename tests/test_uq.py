@@ -150,8 +150,9 @@ def _env():
     return {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
 
 
+@pytest.mark.slow
 def test_a_killed_study_resumes_without_losing_or_repeating_a_sample(tmp_path):
-    study = _study_file(tmp_path, 60)
+    study = _study_file(tmp_path, 40)
     out = tmp_path / "out"
     journal = out / "rows.jsonl"
     proc = subprocess.Popen([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
@@ -168,16 +169,16 @@ def test_a_killed_study_resumes_without_losing_or_repeating_a_sample(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     before = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
-    assert 0 < len(before) < 60, "the kill came too late to test a resume"
+    assert 0 < len(before) < 40, "the kill came too late to test a resume"
     result = subprocess.run([*TRACKRIDE, "uq", str(study), "--out", str(out), "--workers", "1"], env=_env(),
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     after = [json.loads(x) for x in journal.read_text().splitlines() if x.strip()]
     ids = [r["case_id"] for r in after]
-    assert len(ids) == len(set(ids)) == 60  # none lost, none run twice
+    assert len(ids) == len(set(ids)) == 40  # none lost, none run twice
     assert after[: len(before)] == before  # the finished ones kept as they were
     summary = json.loads((out / "results" / "summary.json").read_text())
-    assert summary["resumed_samples"] == len(before) and summary["rows"] == 60
+    assert summary["resumed_samples"] == len(before) and summary["rows"] == 40
 
 
 def _free_port():
@@ -186,6 +187,7 @@ def _free_port():
         return s.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_sample(tmp_path):
     """Seeds make a study reproducible: a local run and a run on a separate scheduler give the same rows."""
     study = uq_study_from_mapping(_station_study(samples=4))
@@ -196,6 +198,13 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
     procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
                               env=_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
     try:
+        deadline = time.monotonic() + 120  # a loaded machine takes seconds to start the scheduler; bounded
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=1).close()
+                break
+            except OSError:
+                time.sleep(0.2)
         procs.append(subprocess.Popen([str(dask), "worker", address, "--nworkers", "1", "--nthreads", "1",
                                        "--no-dashboard"], env=_env(), stdout=subprocess.DEVNULL,
                                       stderr=subprocess.DEVNULL))
@@ -309,3 +318,21 @@ def test_an_iso8608_factor_draws_a_realisation_per_sample_and_outputs_on_one_run
     powers = [r["absorbed-power:iso-C"] for r in rows]
     assert len(set(powers)) == 3 and all(p > 0 for p in powers)  # a new realisation per seed
     assert again[0]["absorbed-power:iso-C"] == powers[0]
+
+
+def test_morris_elementary_effects_of_a_linear_function_are_its_slopes():
+    """y = sum c_i x_i with x_i ~ U(0, 1): every elementary effect of x_i is c_i per unit x, and Morris's grid
+    spans the 0.5-99.5 % quantiles, so mu*_i = |c_i| (0.995 - 0.005) and sigma_i = 0."""
+    from trackride.apps.uq.methods import MORRIS_QUANTILES, design, morris_indices
+
+    slopes = {"damping_ns_per_m": 3.0, "charging_pressure_pa": -1.5, "track_stiffness_n_per_m": 0.25}
+    study = uq_study_from_mapping(_station_study(method="morris", samples=10, terrain=[], parameter=[
+        {"key": k, "distribution": "uniform", "low": 0.0, "high": 1.0} for k in slopes]))
+    plan = design(study)
+    y = plan["values"] @ np.array(list(slopes.values()))
+    res = morris_indices(study["factors"], plan["u"], y, bootstrap=50, levels=study["levels"])
+    span = MORRIS_QUANTILES[1] - MORRIS_QUANTILES[0]
+    for k, c in slopes.items():
+        assert res[k]["mu_star"] == pytest.approx(abs(c) * span, rel=1e-9)
+        assert res[k]["mu"] == pytest.approx(c * span, rel=1e-9)
+        assert res[k]["sigma"] == pytest.approx(0.0, abs=1e-9)

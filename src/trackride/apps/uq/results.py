@@ -50,13 +50,23 @@ def analyse(study, plan, rows) -> dict:
         name = o["name"]
         y = _output_values(rows, name)
         res = {"kind": o["kind"], "course": o["course"], "unit": o["unit"], "failed": int(np.sum(~np.isfinite(y)))}
+        finite = y[np.isfinite(y)]
+        sizes = _convergence_sizes(len(finite), 8)
+        res["mean_convergence"] = {"n": sizes, "mean": [float(np.mean(finite[:n])) for n in sizes],
+                                   "sd": [float(np.std(finite[:n], ddof=1)) for n in sizes]}
         st = [r.get(f"{name}.status") for r in rows]
         censored = {s: st.count(s) for s in ("at or below", "not reached") if s in st}
         if censored:
             res["censored"] = censored
             res["censored_note"] = ("speeds at or below the lowest grid speed, or not reached up to the top one, are "
                                     "recorded as that grid speed: widen speeds_kmh until these counts are zero")
-        if method == "sobol":
+        constant = len(finite) > 1 and np.ptp(finite) <= 1e-12 * max(1.0, float(np.max(np.abs(finite))))
+        if constant:  # no variance to share out: indices of rounding noise would mean nothing
+            res["indices_note"] = (f"every completed sample gives {finite[0]:.6g} {o['unit']}: no variance, no "
+                                   "indices" + (" (a censored value: see censored)" if censored else ""))
+            res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
+            res["statistics_of"] = "all completed samples"
+        elif method == "sobol":
             base = methods.saltelli_base_rows(len(y), d)
             res["statistics"] = methods.statistics(y[base], bootstrap=boot, confidence=conf, seed=seed)
             res["statistics_of"] = "the A and B matrices of the Saltelli design (independent draws)"
@@ -82,6 +92,12 @@ def analyse(study, plan, rows) -> dict:
             ok = np.isfinite(y)
             tr, ho = (role == "train") & ok, (role == "holdout") & ok
             res["statistics_real_runs"] = methods.statistics(y[ok], bootstrap=boot, confidence=conf, seed=seed)
+            terms = math.comb(d + study["order"], study["order"])
+            if tr.sum() < 2 * terms or ho.sum() < 2:
+                res["indices_note"] = (f"only {int(tr.sum())} training and {int(ho.sum())} held-out runs completed; "
+                                       f"a surrogate of {terms} terms needs {2 * terms} and 2: no surrogate")
+                summary["outputs"][name] = res
+                continue
             fit = methods.fit_pce(factors, study["order"], values[tr], y[tr], values[ho], y[ho],
                                   bootstrap=min(boot, 200), confidence=conf, seed=seed)
             res["statistics"], res["indices"], res["holdout"] = fit["statistics"], fit["indices"], fit["holdout"]
@@ -100,10 +116,6 @@ def analyse(study, plan, rows) -> dict:
         else:
             res["statistics"] = methods.statistics(y, bootstrap=boot, confidence=conf, seed=seed)
             res["statistics_of"] = f"{study['sampler']} Monte Carlo sample"
-        finite = y[np.isfinite(y)]
-        sizes = _convergence_sizes(len(finite), 8)
-        res["mean_convergence"] = {"n": sizes, "mean": [float(np.mean(finite[:n])) for n in sizes],
-                                   "sd": [float(np.std(finite[:n], ddof=1)) for n in sizes]}
         summary["outputs"][name] = res
     return summary
 
@@ -174,7 +186,7 @@ def _figures(study, rows, summary, folder):
             for f in study["factors"]:
                 ax2.semilogx(runs, [c[f["name"]]["S1"] for c in conv["indices"]], marker="o", ms=3, label=f"S1 {f['name']}")
                 ax2.semilogx(runs, [c[f["name"]]["ST"] for c in conv["indices"]], ls="--", lw=0.8)
-            ax2.set_xlabel("real runs of the estimate")
+            ax2.set_xlabel("samples of the estimate")
             ax2.set_ylabel("index (S1 solid, ST dashed)")
             ax2.legend(fontsize=6)
         else:
