@@ -317,13 +317,9 @@ def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=D
 
 def _numerical_check(plant, prof, opts, found, cache, metrics_at):
     """:attr:`RideLimit.numerical`: each crossed limit's metric rerun at a 100 times tighter tolerance."""
-    from ..options import MODEL_OPTIONS
-    from ..solvers.simulate import FAST_RTOL
+    from ..solvers.simulate import tighter_settings
 
-    if opts.get("model") == "multibody":
-        tight = {"step_s": 0.5 * (opts.get("step_s") or MODEL_OPTIONS["step_s"].default)}
-    else:
-        tight = {"rtol": max(1e-12, (opts.get("rtol") or FAST_RTOL) / 100.0)}
+    tight = tighter_settings(opts.get("model"), opts.get("rtol"), opts.get("step_s"))
     out = {}
     for name, index in (("absorbed-power", 0), ("shock", 1)):
         speed, status = found[name]

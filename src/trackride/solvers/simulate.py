@@ -25,7 +25,8 @@ from .result import Result
 from .summary import summarize
 
 __all__ = ["simulate", "simulate_ground", "SeriesRangeWarning", "UnderResolvedWarning", "ConvergenceWarning", "load_plant",
-           "DEFAULT_RTOL", "FAST_RTOL", "min_sample_hz", "rerun", "numerical_change", "tighter", "attach_numerical_change"]
+           "DEFAULT_RTOL", "FAST_RTOL", "min_sample_hz", "rerun", "numerical_change", "tighter", "tighter_settings",
+           "attach_numerical_change"]
 
 #: Default relative tolerances of the SciPy and the compiled engine. The compiled engine's was 1e-6
 #: until event location (issue 24); runs whose lightly damped wheels hop are sensitive to every
@@ -211,15 +212,22 @@ def simulate(plant, terrain, *, speed_kmh, duration_s, start_m=0.0, model="state
     return result
 
 
-def tighter(result) -> dict:
-    """The arguments that repeat ``result``'s run at a 100 times tighter tolerance: ``rtol`` / 100 (at least the
-    allowed 1e-12), or, for the multibody model, half its ``step_s``."""
+def tighter_settings(model, rtol=None, step_s=None) -> dict:
+    """The setting that repeats a run of ``model`` at a 100 times tighter tolerance: ``rtol`` / 100 (at least the
+    allowed 1e-12; ``rtol`` None: the compiled engine's default), or, for the multibody model, half its
+    ``step_s`` (None: the default step)."""
     from ..options import RTOL_RANGE
 
+    if model == "multibody":
+        return {"step_s": 0.5 * (step_s or MODEL_OPTIONS["step_s"].default)}
+    return {"rtol": max(RTOL_RANGE[0], (rtol or FAST_RTOL) / 100.0)}
+
+
+def tighter(result) -> dict:
+    """The arguments that repeat ``result``'s run at a 100 times tighter tolerance (:func:`tighter_settings`)."""
     inp = result.inputs
-    if inp.get("model") == "multibody" or "rtol" not in inp:
-        return {"step_s": 0.5 * inp["step_s"]}
-    return {"rtol": max(RTOL_RANGE[0], inp["rtol"] / 100.0)}
+    model = "multibody" if inp.get("model") == "multibody" or "rtol" not in inp else inp.get("model")
+    return tighter_settings(model, inp.get("rtol"), inp.get("step_s"))
 
 
 def _figures(summary, prefix=""):
