@@ -359,6 +359,16 @@ def _descent_direction(stiffness, track_stiffness, q):
     return np.linalg.solve(track_stiffness, q)
 
 
+def _placement(vehicle):
+    """(placed stations, their number, g [m/s^2], the stations, x_i [m], y_i [m], unsprung masses [kg], track
+    stiffnesses [N/m]) of a vehicle: what both vehicle statics read of its layout."""
+    placed = vehicle.stations
+    st = [p.station for p in placed]
+    return (placed, len(placed), vehicle.gravity_mps2, st, np.array([p.x_m for p in placed]),
+            np.array([p.y_m for p in placed]), np.array([s.unsprung_mass_kg for s in st]),
+            np.array([s.track_stiffness_n_per_m for s in st]))
+
+
 def vehicle_equilibrium(vehicle, lever="constant", tol=1e-12):
     """Whole-vehicle statics on flat ground (docs/vehicle.md): height, pitch, roll and every arm angle.
 
@@ -382,14 +392,7 @@ def vehicle_equilibrium(vehicle, lever="constant", tol=1e-12):
     on its rebound or bump stop), a wheel that would lift off.
     """
     _check_lever(lever)
-    placed = vehicle.stations
-    n = len(placed)
-    g = vehicle.gravity_mps2
-    st = [p.station for p in placed]
-    x = np.array([p.x_m for p in placed])
-    y = np.array([p.y_m for p in placed])
-    m = np.array([s.unsprung_mass_kg for s in st])
-    kt = np.array([s.track_stiffness_n_per_m for s in st])
+    placed, n, g, st, x, y, m, kt = _placement(vehicle)
     weight = vehicle.hull_mass_kg * g
     span = max(float(np.ptp(x)), float(np.ptp(y)), 1e-3)
     _support_check(vehicle, x, y)
@@ -511,15 +514,9 @@ def vehicle_equilibrium_as_built(vehicle, lever="constant", tol=1e-13):
     if h is None:
         raise ParameterError(f"vehicle {vehicle.name!r}: geometry = 'as-built' needs cg_height_m in [vehicle] (the CG's "
                              "height above the wheel centres at static [m]; docs/formats.md)", key="cg_height_m", value=None)
-    placed = vehicle.stations
-    n = len(placed)
-    g = vehicle.gravity_mps2
-    st = [p.station for p in placed]
-    x = np.array([p.x_m for p in placed])
-    y = np.array([p.y_m for p in placed])
+    placed, n, g, st, x, y, m, kt = _placement(vehicle)
     b = np.column_stack([x, y, np.full(n, -float(h))])
-    mg = np.array([s.unsprung_mass_kg for s in st]) * g
-    kt = np.array([s.track_stiffness_n_per_m for s in st])
+    mg = m * g
     weight = vehicle.hull_mass_kg * g
     span = max(float(np.ptp(x)), float(np.ptp(y)), 1e-3)
     _support_check(vehicle, x, y)
