@@ -383,18 +383,51 @@ def solver_settings(duration_s, sample_hz, step_s, spectral_radius, newton_toler
     return ss
 
 
-def solve_static(mbs, ss, what):
-    """Exudyn's static solve from the built configuration; it becomes the initial state of the run."""
+#: Relative residual (of Newton's initial one) at which a static solve that failed at the settings' is accepted.
+STATIC_FALLBACK_RELATIVE_TOLERANCE = 1e-7
+
+
+def _static_newton(mbs, ss):
+    """One Exudyn static solve from the initial configuration: True where Newton met the tolerances."""
     import exudyn as exu
 
+    exu.SetWriteToConsole(False)  # its failure banner: the caller says what failed, and where
     try:
-        ok = mbs.SolveStatic(ss)
+        return bool(mbs.SolveStatic(ss))
     except Exception:  # Exudyn raises its own SolverError when Newton fails
-        ok = False
-    if not ok:
-        raise SolverError(f"t = 0 s: Exudyn's static solver found no equilibrium of the {what}", time_s=0.0)
+        return False
+    finally:
+        exu.SetWriteToConsole(True)
+
+
+def solve_static(mbs, ss, what, at_rest_already=False):
+    """Exudyn's static solve from the built configuration; it becomes the initial state of the run. Returns the
+    relative residual Newton met: the settings' own, or STATIC_FALLBACK_RELATIVE_TOLERANCE where it failed at those.
+
+    ``at_rest_already``: the initial configuration is a solved rest of the same equations (a start copied from
+    another solve); if Newton fails from it, it is kept (relative residual 0.0 of that rest)."""
+    import exudyn as exu
+
+    tight = ss.staticSolver.newton.relativeTolerance
+    if _static_newton(mbs, ss):
+        met = tight
+    elif at_rest_already:  # the initial configuration stays the rest the run starts from
+        return 0.0
+    else:  # Exudyn's Newton can reach ~1e-8 of its initial residual in one step and then drift away from the
+        # rest at a linear rate above 1 (the tall MBT and IFV presets as built: 6e-9 and 6e-8 after one step, then
+        # x1.14 and x8.8 an iteration, with the Jacobian differentiated numerically as well, while the rest it
+        # leaves is stable: 2 s on level ground from it stay within 1e-8 m/s^2); from the built pose again it stops
+        # at STATIC_FALLBACK_RELATIVE_TOLERANCE (docs/vehicle.md, "The vehicle as built")
+        met = max(tight, STATIC_FALLBACK_RELATIVE_TOLERANCE)
+        ss.staticSolver.newton.relativeTolerance = met
+        try:
+            if not _static_newton(mbs, ss):
+                raise SolverError(f"t = 0 s: Exudyn's static solver found no equilibrium of the {what}", time_s=0.0)
+        finally:
+            ss.staticSolver.newton.relativeTolerance = tight
     q = mbs.systemData.GetODE2Coordinates()
     mbs.systemData.SetODE2Coordinates(q, configuration=exu.ConfigurationType.Initial)
+    return met
 
 
 def sensor_samples(mbs, sensors, duration_s, sample_hz):

@@ -108,6 +108,7 @@ from .multibody import (
     run_dynamic,
     sensor_samples,
     set_track_input,
+    STATIC_FALLBACK_RELATIVE_TOLERANCE,
     solve_static,
     solver_failure,
     solver_settings,
@@ -123,6 +124,11 @@ __all__ = ["MultibodyVehicle", "VehicleStatic", "hull_attitude"]
 
 #: Largest distance [m] of a static wheel centre from its x_i at which pivot placement stops.
 PLACEMENT_TOLERANCE_M = 1e-9
+#: The same where the static solve met only its fallback residual (multibody.STATIC_FALLBACK_RELATIVE_TOLERANCE): a
+#: placement is no finer than the statics it rests on (0.1 N of residual over track stiffnesses of 1e6 N/m)
+PLACEMENT_FALLBACK_TOLERANCE_M = 1e-6
+#: The relative residual of the static solves up to which the placement holds PLACEMENT_TOLERANCE_M
+STATIC_TIGHT_RELATIVE_RESIDUAL = 1e-12
 #: Where the track force and the wheel's weight act on the hull (module docstring).
 LOAD_LEVERS = ("swung", "hull", "lumped")
 #: The vehicle's geometry (module docstring): the lumped models' conventions, or the mechanism as built. Each gives
@@ -284,6 +290,9 @@ class MultibodyVehicle:
         self.spectral_radius, self.newton_tolerance = float(spectral_radius), float(newton_tolerance)
         self.tracks = [track_law(contact, s.track_stiffness_n_per_m) for s in self.stations]
         self.stop_laws = [ElasticStops(s.stop_stiffness, 0.0, s.bump_stop_angle_rad) for s in self.stations]
+        #: the relative residual of the static solve the rest comes from: Newton's tolerance, or the fallback's
+        #: (multibody.STATIC_FALLBACK_RELATIVE_TOLERANCE) where Exudyn's Newton could not reach it
+        self.static_relative_residual = 0.0
         self.placements, self.static = self._place()
 
     # ---- build and statics ----------------------------------------------------------------
@@ -427,7 +436,12 @@ class MultibodyVehicle:
             mbs.systemData.SetAECoordinates(start[1], configuration=exu.ConfigurationType.Initial)
         ss = solver_settings(max(duration_s, self.step_s), sample_hz, self.step_s, self.spectral_radius, self.newton_tolerance,
                              sparse=self.n > 2)
-        solve_static(mbs, ss, f"multibody vehicle ({self.n} stations)")
+        if self.static_relative_residual > STATIC_TIGHT_RELATIVE_RESIDUAL:  # once Newton needed its fallback here,
+            # the vehicle's later solves ask it no more (each failed attempt at the tight one costs its 200 iterations)
+            ss.staticSolver.newton.relativeTolerance = STATIC_FALLBACK_RELATIVE_TOLERANCE
+        met = solve_static(mbs, ss, f"multibody vehicle ({self.n} stations)", at_rest_already=start is not None)
+        if start is None:
+            self.static_relative_residual = met
         return sc, mbs, hull, handles, sensors, ss, self._read_static(mbs, hull, handles)
 
     def _solve_run_static(self, duration_s, sample_hz):
@@ -510,7 +524,8 @@ class MultibodyVehicle:
                 off = np.append(off, np.abs(static.wheel_z_m + self.cg_height_m))
             if self.level_hull:  # the hull's attitude in space, as the height it gives the farthest wheel
                 off = np.append(off, reach * np.abs([static.hull_pitch_rad, static.hull_roll_rad]))
-            if np.max(off) <= PLACEMENT_TOLERANCE_M:
+            if np.max(off) <= (PLACEMENT_TOLERANCE_M if self.static_relative_residual <= STATIC_TIGHT_RELATIVE_RESIDUAL
+                               else PLACEMENT_FALLBACK_TOLERANCE_M):
                 return placements, static
             if self.cg_height_m is None:
                 phi = static.phi_st_rad
