@@ -91,6 +91,28 @@ def test_simulate_and_the_cli_take_the_lumped_geometry(tmp_path):
     assert tr.rerun(tmp_path / "run").inputs["geometry"] == "as-built"
 
 
+def test_the_ride_limit_physics_ride_a_vehicle_as_built():
+    """Issue 26: the ride limits' physical options take a vehicle with cg_height_m as built (its traverse is the
+    as-built run, to the last digit), the notes' geometry when asked, and leave a station's options as they were."""
+    from trackride.analysis import ride
+    from trackride.analysis.ride_limit import PHYSICAL_OPTIONS, course_metrics_many, physical_options, ride_limit
+
+    v = tr.load_vehicle("m113-apc").without_track_system()
+    assert physical_options(v)["geometry"] == "as-built"
+    assert physical_options(v, {**PHYSICAL_OPTIONS, "geometry": "notes"})["geometry"] == "notes"
+    assert physical_options(dataclasses.replace(v, cg_height_m=None))["geometry"] == "notes"
+    assert physical_options(tr.load_station("representative-mbt")) == PHYSICAL_OPTIONS
+    kw = dict(start_m=100.0, distance_m=10.0)
+    (p_built, _), = course_metrics_many(v, "rms-course-2in", [20.0], **kw)
+    (p_notes, _), = course_metrics_many(v, "rms-course-2in", [20.0], geometry="notes", **kw)
+    run = tr.simulate(v, "rms-course-2in", speed_kmh=20.0, duration_s=10.0 / (20.0 / 3.6), start_m=100.0,
+                      geometry="as-built", **PHYSICAL_OPTIONS)
+    assert p_built == ride.absorbed_power(run["driver_acceleration_mps2"], run.inputs["sample_hz"])
+    assert p_built != p_notes
+    lim = ride_limit(v, "rms-course-2in", speeds_kmh=[20.0], **kw)
+    assert lim.options["geometry"] == "as-built" and lim.grid[0]["absorbed_power_w"] == p_built
+
+
 def test_every_vehicle_preset_gives_its_cg_height():
     from trackride.params.vehicle import vehicle_preset_names
 

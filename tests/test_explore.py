@@ -97,7 +97,9 @@ def test_vehicle_edits_per_station_and_cg_shift(tmp_path):
     path = tmp_path / "vehicle.toml"
     path.write_text(ex.save_text())
     r = tr.simulate(tr.load_vehicle(path), "rms-course-2in", speed_kmh=20.0, duration_s=20.0, start_m=100.0,
-                    model="exact", contact="unilateral", lever="mechanism", gravity=True)
+                    model="exact", contact="unilateral", lever="mechanism", gravity=True, geometry="as-built")
+    # a vehicle with cg_height_m rides as built, as its ride limit does (issue 26)
+    assert view.result.inputs["geometry"] == "as-built"
     assert r.summary["driver_rms_acceleration_mps2"] == view.driver_rms_mps2
     assert set(view.bump_stop_deg) == set(ex.station_labels)
 

@@ -18,7 +18,11 @@ shipped half-rounds and the generators); ``"both"`` assesses both on every cours
 Ride limits are physical questions, so the defaults are the physical options, not the
 paper's simplified form: the exact model, the mechanism's lever f1(phi)
 (``lever="mechanism"``), the gravity terms restored (``gravity=True``), a unilateral
-track (``contact="unilateral"``: wheels lift off) and the stops.
+track (``contact="unilateral"``: wheels lift off) and the stops; a vehicle whose file gives
+``cg_height_m`` rides as built (``geometry="as-built"``: its mechanism's geometry, which the
+multibody vehicle as built confirms within 0.02 % on the MBT, IFV and M113 presets, where
+the notes' conventions are off by up to 10-32 % in pitch peak: docs/vehicle.md), any other
+in the notes' geometry (:func:`physical_geometry`).
 
 Search. The metric f(v) is evaluated on the speed grid ``speeds_kmh``. A crossing of the
 limit between two grid speeds is bracketed (f(a) < limit <= f(b)) and solved by
@@ -61,7 +65,8 @@ from ..terrain.profile import load_terrain
 
 __all__ = ["RideLimit", "RideLimitWarning", "ride_limit", "course_metrics", "course_metrics_many", "course_criteria", "ride_limit_curve",
            "ride_limits_table", "obstacle_curve", "obstacle_curve_table", "HALFROUND_HEIGHTS_IN", "DEFAULT_SPEEDS_KMH",
-           "DEFAULT_CURVE_TERRAINS", "CRITERIA", "PHYSICAL_OPTIONS", "MIN_TOL_KMH"]
+           "DEFAULT_CURVE_TERRAINS", "CRITERIA", "PHYSICAL_OPTIONS", "physical_geometry", "physical_options",
+           "MIN_TOL_KMH"]
 
 #: The shipped RMS courses and ISO 8608 classes C-F (304.8 m after 100 m of level lead-in, seed 1).
 DEFAULT_CURVE_TERRAINS = ("rms-course-1in", "rms-course-2in", "rms-course-4in", "iso8608:C", "iso8608:D", "iso8608:E",
@@ -71,6 +76,26 @@ DEFAULT_SPEEDS_KMH = tuple(float(v) for v in np.arange(2.0, 82.0, 4.0))
 
 #: The model options of a ride-limit traverse unless given (module docstring).
 PHYSICAL_OPTIONS = {"model": "exact", "lever": "mechanism", "gravity": True, "contact": "unilateral", "stops": True}
+
+
+def physical_geometry(plant):
+    """The geometry of the physical options for ``plant`` (a Station or a Vehicle): ``"as-built"`` for a vehicle
+    whose file gives ``cg_height_m`` (docs/vehicle.md, "The vehicle as built"), ``"notes"`` for any other vehicle,
+    None for a station (which has no hull rotation: it runs the notes' geometry)."""
+    if not hasattr(plant, "stations"):
+        return None
+    return "as-built" if getattr(plant, "cg_height_m", None) is not None else "notes"
+
+
+def physical_options(plant, options=None) -> dict:
+    """``options`` (default :data:`PHYSICAL_OPTIONS`) with the plant's geometry (:func:`physical_geometry`) where
+    they give none and the plant has one."""
+    out = dict(PHYSICAL_OPTIONS if options is None else options)
+    geometry = physical_geometry(plant)
+    if out.get("geometry") is None and geometry is not None:
+        out["geometry"] = geometry
+    return out
+
 
 #: Which metrics a course is assessed on.
 CRITERIA = ("auto", "absorbed-power", "shock", "both")
@@ -167,7 +192,7 @@ def _ride_signal(result):
 
 def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=None, model="exact",
                         contact="unilateral", stops=True, lever="mechanism", gravity=True, sample_hz=1000.0,
-                        shock_sign="absolute", settle_s=0.0, track_model=None, rtol=None, step_s=None):
+                        shock_sign="absolute", settle_s=0.0, track_model=None, rtol=None, step_s=None, geometry=None):
     """[(absorbed power [W], shock peak [g])] of one traverse per speed [km/h], run as one batch
     (:func:`trackride.simulate_many`): at the driver's seat of a vehicle, at the hull of a station.
 
@@ -176,7 +201,8 @@ def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=
     default (module docstring). ``shock_sign`` and ``settle_s`` [s] go to the ride metrics
     (:func:`trackride.ride.shock_peak_g`); ``track_model`` chooses how the wheels and track filter
     the ground (:mod:`trackride.envelope`; default the stations' own ``[track]`` model); ``rtol`` (lumped
-    models) and ``step_s`` [s] (multibody) the integrator's, default :func:`trackride.simulate`'s.
+    models) and ``step_s`` [s] (multibody) the integrator's, default :func:`trackride.simulate`'s; ``geometry`` a
+    vehicle's (``"notes"`` or ``"as-built"``), default :func:`physical_geometry`'s.
     """
     from ..solvers.batch import simulate_many
     from ..solvers.simulate import load_plant
@@ -185,7 +211,8 @@ def course_metrics_many(plant, terrain, speeds_kmh, *, start_m=None, distance_m=
     prof = load_terrain(terrain)
     speeds = [_positive("speed_kmh", v, "km/h") for v in speeds_kmh]
     start, dist = _traverse(plant, prof, start_m, distance_m)
-    tol = {k: v for k, v in (("rtol", rtol), ("step_s", step_s)) if v is not None}
+    geometry = physical_geometry(plant) if geometry is None else geometry
+    tol = {k: v for k, v in (("rtol", rtol), ("step_s", step_s), ("geometry", geometry)) if v is not None}
     cases = [dict(plant=plant, terrain=prof, speed_kmh=v, duration_s=dist / (v / 3.6), start_m=start, model=model,
                   contact=contact, stops=stops, lever=lever, gravity=gravity, sample_hz=sample_hz,
                   track_model=track_model, **tol) for v in speeds]
@@ -262,9 +289,9 @@ def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=D
     ``limit_w`` [W] and ``shock_limit_g`` [g] are the limits; ``speeds_kmh`` the scan grid
     [km/h]; ``tol_kmh`` the speed tolerance (0.001 to 10 km/h); ``criterion`` one of
     :data:`CRITERIA`. ``options`` go to :func:`course_metrics` (start_m, distance_m,
-    model, contact, stops, lever, gravity, sample_hz, shock_sign, settle_s); the defaults
-    are the physical options :data:`PHYSICAL_OPTIONS` (exact model, mechanism lever,
-    gravity, unilateral contact, stops). ``check_convergence`` reruns the traverse at each limit
+    model, contact, stops, lever, gravity, geometry, sample_hz, shock_sign, settle_s); the
+    defaults are the physical options :func:`physical_options` (exact model, mechanism lever,
+    gravity, unilateral contact, stops; a vehicle with ``cg_height_m`` as built). ``check_convergence`` reruns the traverse at each limit
     speed found at a 100 times tighter tolerance and fills :attr:`RideLimit.numerical`.
     """
     from ..solvers.simulate import load_plant
@@ -295,7 +322,7 @@ def ride_limit(station, terrain, *, limit_w=6.0, shock_limit_g=2.5, speeds_kmh=D
         raise ParameterError(f"max_evaluations = {max_evaluations!r}: allowed an integer from the number of speeds "
                              f"({len(speeds)}) to 10000", key="max_evaluations", value=max_evaluations)
     criteria = course_criteria(prof, criterion)
-    opts = {**PHYSICAL_OPTIONS, **options}
+    opts = physical_options(st, {**PHYSICAL_OPTIONS, **options})
     cache = dict(zip(speeds, course_metrics_many(st, prof, speeds, **opts)))  # the grid, in one parallel batch
 
     def metrics_at(v):

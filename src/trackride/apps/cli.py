@@ -18,7 +18,7 @@ from pathlib import Path
 import click
 
 from .. import __version__
-from ..errors import SimulationError, TrackrideError
+from ..errors import ParameterError, SimulationError, TrackrideError
 from ..physics.laws import CONTACT_MODES
 from ..models import MODEL_NAMES
 from ..statics import LEVER_MODES
@@ -327,6 +327,8 @@ def vehicle(vehicle, lever):
 @click.option("--lever", type=click.Choice(LEVER_MODES), default="mechanism", show_default=True,
               help="Strut lever (mechanism: the true dx/dphi = f1).")
 @click.option("--gravity/--no-gravity", default=True, show_default=True, help="Gravity terms.")
+@click.option("--geometry", type=click.Choice(["notes", "as-built"]), default=None,
+              help="A vehicle's geometry [default: as-built where its file gives cg_height_m, else notes].")
 @click.option("--tol-kmh", type=_Finite(min=1e-3, max=10.0), default=0.1, show_default=True,
               help="Speed tolerance of the search [km/h], 0.001 to 10.")
 @click.option("--curve", is_flag=True, help="Also the ISO 8608 classes C-F, and the curve against roughness.")
@@ -335,18 +337,21 @@ def vehicle(vehicle, lever):
 @click.option("--track-model", type=click.Choice(["point", "wheel", "shoes", "fixed-footprint"]), default=None,
               help="How the wheels and track filter the ground [default: the station's [track] model, else point].")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), default=None, help="Folder for ride_limits.csv and the figure.")
-def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shock_sign, model, contact, lever, gravity, tol_kmh, curve,
-                   obstacles, track_model, out_dir):
+def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shock_sign, model, contact, lever, gravity,
+                   geometry, tol_kmh, curve, obstacles, track_model, out_dir):
     """Speeds at which absorbed power reaches its limit (6 W) on rough courses and the shock peak 2.5 g on obstacles.
 
     Defaults are the physical options: the exact model, the mechanism lever, gravity, a
-    unilateral track and the stops. "<= v" means the limit is reached already at the lowest
-    speed tried.
+    unilateral track and the stops, and a vehicle with cg_height_m as built. "<= v" means
+    the limit is reached already at the lowest speed tried.
     """
     from ..analysis.ride_limit import DEFAULT_CURVE_TERRAINS, ride_limit_curve
     from .report.ride_limit import numerical_text, write_ride_limits
 
     station = _plant(station or (None if vehicle else "representative-mbt"), vehicle)
+    if geometry is not None and not hasattr(station, "stations"):
+        _fail(ParameterError(f"--geometry {geometry}: a single station has no hull rotation; allowed with --vehicle"))
+    shape = {} if geometry is None else {"geometry": geometry}
     names = list(terrains) or ["rms-course-1in", "rms-course-2in", "rms-course-4in", "halfround-8in"]
     if curve:
         names += [t for t in DEFAULT_CURVE_TERRAINS if t not in names]
@@ -356,7 +361,7 @@ def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shoc
         # each limit speed states its numerical error: its traverse rerun at a 100 times tighter tolerance
         limits = ride_limit_curve(station, names, limit_w=limit_w, shock_limit_g=shock_g, tol_kmh=tol_kmh,
                                   criterion=criterion, model=model, contact=contact, lever=lever, gravity=gravity,
-                                  shock_sign=shock_sign, track_model=track_model, check_convergence=True)
+                                  shock_sign=shock_sign, track_model=track_model, check_convergence=True, **shape)
     except TrackrideError as exc:
         _fail(exc)
     click.echo(f"{'course':<22} {'RMS [in]':>8} {'RMS [mm]':>8} {limit_w:g} W speed [km/h]  {shock_g:g} g speed [km/h]"
@@ -376,7 +381,7 @@ def ride_limit_cmd(station, vehicle, terrains, limit_w, shock_g, criterion, shoc
         try:
             curves = {m: obstacle_curve(station, shock_limit_g=shock_g, tol_kmh=tol_kmh, model=model, contact=contact,
                                         lever=lever, gravity=gravity, shock_sign=shock_sign, track_model=m,
-                                        check_convergence=True)
+                                        check_convergence=True, **shape)
                       for m in models}
         except TrackrideError as exc:
             _fail(exc)

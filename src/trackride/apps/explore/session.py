@@ -341,11 +341,14 @@ class Explorer:
         return opts
 
     def simulate_kwargs(self, plant=None) -> dict:
-        """Every argument of the :func:`trackride.simulate` call behind the views."""
+        """Every argument of the :func:`trackride.simulate` call behind the views (a vehicle with cg_height_m as
+        built, as its ride limit: :func:`trackride.analysis.ride_limit.physical_options`)."""
+        from ...analysis.ride_limit import physical_options
+
         plant = self.plant() if plant is None else plant
         left, right = self.terrains(plant)
         kw = dict(plant=plant, terrain=left, speed_kmh=float(self.speed_kmh), duration_s=float(self.duration_s),
-                  start_m=float(self.start_m), **self.options())
+                  start_m=float(self.start_m), **physical_options(plant, self.options()))  # the ride limit's geometry
         if right is not None:
             kw["terrain_right"] = right
         if self.controller != "passive":

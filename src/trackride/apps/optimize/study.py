@@ -45,7 +45,7 @@ _STUDY_KEYS = ("name", "station", "vehicle", "algorithm", "trials", "seed", "par
 _OPTION_KEYS = {"model": ("exact", "state-space"), "contact": ("unilateral", "bilateral"),
                 "lever": ("mechanism", "constant"), "gravity": (True, False), "stops": (True, False),
                 "sample_hz": None, "track_model": ("point", "wheel", "shoes", "fixed-footprint"),
-                "check_convergence": (False, True)}
+                "check_convergence": (False, True), "geometry": ("as-built", "notes")}
 _DEFAULT_SPEEDS_KMH = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0)
 
 
@@ -389,13 +389,13 @@ def evaluate_design(study: dict, params: dict) -> dict:
     ``reason`` says which constraint failed (empty when feasible). Raises the design's own
     error (bad parameter value, no static equilibrium, a failed run) for the caller to record.
     """
-    from ...analysis.ride_limit import ride_limit
+    from ...analysis.ride_limit import physical_options, ride_limit
     from ...errors import SimulationError
     from ...solvers.batch import simulate_many
     from ...solvers.simulate import SeriesRangeWarning
 
     plant = build_plant(design_mapping(study, params))
-    opts = dict(study["options"])
+    opts = physical_options(plant, study["options"])  # a vehicle with cg_height_m as built, unless the study says
     sample_hz = opts["sample_hz"]
     metrics, values, at = {}, [], []  # at: (objective, course, speed) of every run the constraints judge
     for obj in study["objectives"]:
