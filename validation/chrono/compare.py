@@ -57,9 +57,13 @@ PRESET = "m113-apc"
 #: envelope, shoe bridging, fixed footprint) under the paper's track spring: the preset without its track system
 #: (Vehicle.without_track_system: the stations' track springs, the belts' riding mass folded into the hull).
 #: "track-system" is the preset as shipped, its track as a system (docs/track.md: the belt, its tensioner and mass,
-#: the lossy contact), on the SYSTEM_FILTER's ground.
-TRACK_MODELS = ("point", "wheel", "shoes", "fixed-footprint", "track-system")
+#: the lossy contact), on the SYSTEM_FILTER's ground; "track-system, as built" the same in the lumped vehicle's
+#: as-built geometry (docs/vehicle.md: the mechanism's geometry at the preset's cg_height_m, which the multibody
+#: vehicle as built confirms on this preset; ROW_OPTIONS).
+TRACK_MODELS = ("point", "wheel", "shoes", "fixed-footprint", "track-system", "track-system, as built")
 SYSTEM_FILTER = "shoes"
+#: A row's own trackride options, beside TRACKRIDE_OPTIONS
+ROW_OPTIONS = {"track-system, as built": {"geometry": "as-built"}}
 
 
 def plant_for(track_model: str, plant=PRESET):
@@ -68,7 +72,7 @@ def plant_for(track_model: str, plant=PRESET):
     import trackride as tr
 
     v = tr.load_vehicle(plant)
-    if track_model == "track-system":
+    if track_model.startswith("track-system"):
         if v.track_system is None:
             raise ValueError(f"track model 'track-system': vehicle {v.name!r} has no [vehicle.track]")
         return v, SYSTEM_FILTER
@@ -209,10 +213,10 @@ def trackride_result(meta: dict, track_model: str, *, model: str = "exact", plan
     and ground of ``track_model`` (:func:`plant_for`)."""
     import trackride as tr
 
+    opts = {**TRACKRIDE_OPTIONS, **ROW_OPTIONS.get(track_model, {}), **options}
     plant, track_model = plant_for(track_model, plant)
     o = meta["options"]
     span = run_span(meta)
-    opts = {**TRACKRIDE_OPTIONS, **options}
     if model == "multibody":
         opts.pop("gravity")  # the multibody model has gravity on every body, always
     t0 = time.perf_counter()
@@ -385,8 +389,9 @@ def ride_limit_options(meta: dict, track_model: str, window_start_m: float, leng
     comparison's lead is still (``six_watt_course`` checks that the two give the same power)."""
     from trackride.options import MODEL_OPTIONS
 
-    opts = {k: MODEL_OPTIONS[k].default for k in ("lever", "stops", "contact", "gravity")}
-    return {**opts, **TRACKRIDE_OPTIONS, "model": "exact", "track_model": plant_for(track_model)[1],
+    opts = {k: MODEL_OPTIONS[k].default for k in ("lever", "stops", "contact", "gravity", "geometry")}
+    return {**opts, **TRACKRIDE_OPTIONS, **ROW_OPTIONS.get(track_model, {}), "model": "exact",
+            "track_model": plant_for(track_model)[1],
             "sample_hz": float(meta["options"]["log_hz"]), "start_m": window_start_m, "distance_m": length_m,
             "settle_s": 0.0}
 
