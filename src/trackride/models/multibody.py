@@ -391,13 +391,14 @@ def _static_newton(mbs, ss):
     """One Exudyn static solve from the initial configuration: True where Newton met the tolerances."""
     import exudyn as exu
 
-    exu.SetWriteToConsole(False)  # its failure banner: the caller says what failed, and where
+    printing = exu.config.printToConsole
+    exu.config.printToConsole = False  # its failure banner: the caller says what failed, and where
     try:
         return bool(mbs.SolveStatic(ss))
     except Exception:  # Exudyn raises its own SolverError when Newton fails
         return False
     finally:
-        exu.SetWriteToConsole(True)
+        exu.config.printToConsole = printing
 
 
 def solve_static(mbs, ss, what, at_rest_already=False):
