@@ -28,6 +28,8 @@ import reference_statics as rs  # noqa: E402
 
 #: Agreement asked of the statics (issue 15): attitude and arm angles [deg], loads (relative).
 ATTITUDE_DEG, LOADS_REL = 1e-4, 1e-6
+#: The largest relative residual of the reference's stationarity at which its point is a rest.
+REST_RELATIVE_RESIDUAL = 1e-9
 
 
 def _generated(strategies, **options):
@@ -106,13 +108,18 @@ def _check_against_reference(table, lever):
     except EquilibriumError as exc:
         msg = str(exc)
         assert msg and "\n" not in msg
-        # the same physics posed as an energy minimum must find no rest inside the strokes either
+        # the same physics posed as an energy minimum must find no rest inside the strokes either: no stationary
+        # point (a minimiser that stops short of one, 0.8 % off balance on one generated vehicle whose arms
+        # fold near their rebound stops, has found none; trackride's Newton descends from there to the rest on
+        # the stop)
         stations = _placed_without_statics(table)
-        assert rs.reference_resting_pose(stations, lever) is None, f"trackride found no rest, the reference did: {msg}"
+        ref = rs.reference_resting_pose(stations, lever)
+        assert ref is None or ref["max_relative_residual"] > REST_RELATIVE_RESIDUAL, \
+            f"trackride found no rest, the reference did: {msg}"
         return None
     ref = rs.reference_resting_pose(vehicle, lever)
     assert ref is not None, "the reference finds no interior rest where trackride found one"
-    assert ref["max_relative_residual"] < 1e-9
+    assert ref["max_relative_residual"] < REST_RELATIVE_RESIDUAL
     assert math.degrees(abs(eq.pitch_rad - ref["pitch_rad"])) < ATTITUDE_DEG
     assert math.degrees(abs(eq.roll_rad - ref["roll_rad"])) < ATTITUDE_DEG
     phi = np.array([e.phi_st_rad for e in eq.stations])
