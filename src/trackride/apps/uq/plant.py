@@ -99,9 +99,11 @@ def _terrains(study, plant, values):
 
 def _case(plant, terrain, speed_kmh, options):
     """The traverse ``terrain`` (of :func:`_terrains`) at one speed as ``simulate_many`` keywords."""
+    from ...analysis.ride_limit import physical_options
+
     left, right, start, dist = terrain
     case = dict(plant=plant, terrain=left, speed_kmh=speed_kmh, duration_s=dist / (speed_kmh / 3.6), start_m=start,
-                **options)
+                **physical_options(plant, options))  # a vehicle with cg_height_m as built, as ride limits are
     if right is not None:
         case["terrain_right"] = right
     return case
@@ -225,6 +227,8 @@ def evaluate_samples(study, samples):
     run failed; ``message`` says which and why, the outputs that were computed are kept).
     Never raises for one sample's failure.
     """
+    from ...analysis.ride_limit import physical_options
+
     options = dict(study["options"])
     check = bool(options.pop("check_convergence", False))  # the study's own check (_numerical_check), not every run's
     lever = options.get("lever", "mechanism")
@@ -236,7 +240,9 @@ def evaluate_samples(study, samples):
         rows.append(row)
         try:
             plant = sample_plant(study, s["values"])
-            plant.equilibrium_for(lever)  # statics: no rest inside the stroke raises here, with its reason
+            geometry = physical_options(plant, options).get("geometry")
+            # statics: no rest inside the stroke raises here, with its reason (in the geometry the runs ride)
+            plant.equilibrium_for(lever, geometry) if geometry else plant.equilibrium_for(lever)
             terrains = _terrains(study, plant, s["values"])
         except Exception as exc:  # noqa: BLE001 - the sample's failure, recorded
             row.update(status="failed", message=f"statics/build: {_one_line(exc)}")
