@@ -114,11 +114,11 @@ def _trackride_tension(belt, tensioner, wheels, db, phi_dot):
         B[o + tb.C_X], B[o + tb.C_Z] = centres[j]
         B[o + tb.C_R], B[o + tb.C_CONVEX], B[o + tb.C_STATION] = radii[j], float(convex[j]), station[j]
     wheels, db = np.asarray(wheels, float), np.asarray(db, float)
-    scratch = [np.zeros(tb.MAX_CIRCLES) for _ in range(6)]
+    scratch = np.zeros(tb.SCRATCH_SIZE)
     moments = np.zeros(len(wheels))
     T, s, s_dot, L = tb.side_tension(B, np.ascontiguousarray(wheels[:, 0]), np.ascontiguousarray(wheels[:, 1]),
                                      np.ascontiguousarray(db[:, 0]), np.ascontiguousarray(db[:, 1]),
-                                     np.asarray(phi_dot, float), *scratch, moments)
+                                     np.asarray(phi_dot, float), scratch, moments)
     return float(T), float(s), float(s_dot), float(L), moments
 
 
@@ -133,8 +133,8 @@ def test_tension_idler_and_moments(belt, offsets, swing, phi_dot, kind, force, k
     wheels off static and moving. db_i/dphi_i is a vector of 0.3-0.5 m mostly upward (a trailing arm's wheel
     rising, swung a little), phi_i' up to 1 rad/s.
 
-    Tolerances from the solvers: trackride's Newton ends at |L - L_0| <= 1e-13 m and the reference's brentq
-    at 1e-14 m in s, so s agrees to ~1e-13 m / g; T = F / g then to ~ (dg/ds / g) 1e-13 ~ 1e-12 relative.
+    Tolerances from the solvers: trackride's Halley iteration ends at |L - L_0| <= 1e-12 m and the reference's brentq
+    at 1e-14 m in s, so s agrees to ~1e-12 m / g; T = F / g then to ~ (dg/ds / g) 1e-12 ~ 1e-11 relative.
     Checked: s to 1e-11 m, L to 1e-12, T and the moments to 1e-10 relative, the spring's s' to 1e-9.
 
     Draws where the spring's force F_0 - k s - c s' is negative are not compared: the spec gives T = F / g

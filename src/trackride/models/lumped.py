@@ -273,6 +273,7 @@ class LumpedModel:
                 B[o + bl.C_X], B[o + bl.C_Z] = statics.centres[j]
                 B[o + bl.C_R], B[o + bl.C_CONVEX] = statics.radii[j], statics.convex[j]
                 B[o + bl.C_STATION] = idx[statics.slots[j]] if statics.slots[j] >= 0 else -1
+            bl.fixed_spans(B)
         self.S[:, a.R_BM0] = 0.0
         work = np.zeros(a.work_size(self.n_stations))
         z0 = np.zeros(self.n_states)

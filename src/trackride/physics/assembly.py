@@ -52,7 +52,7 @@ import numpy as np
 
 from .._jit import kernel
 from .gas_spring import gas_pressure, restoring_moment_exact
-from .belt import B_SIZE, MAX_CIRCLES, side_tension, slack_margin
+from .belt import B_SIZE, SCRATCH_SIZE, side_tension, slack_margin
 from .kinematics import strut_kinematics_c, wheel_lever, wheel_rise_c
 from .laws import contact_force, stop_moment
 from .parts import SPRING_GAS, SPRING_TORSION, damper_law_force, pchip_eval, telescopic_geometry, torsion_bar_moment
@@ -363,12 +363,12 @@ def work_size(n_stations):
 
 
 # workspace layout of rhs: reduced mass matrix (3x3), right-hand side, lever vector, station terms,
-# hull accelerations, the belt's scratch (6 x MAX_CIRCLES), then per station: notes, the arm's generalized force
+# hull accelerations, the belt's scratch (belt.SCRATCH_SIZE), then per station: notes, the arm's generalized force
 # and lever (N each); as-built, the arm's generalized force, its coupling to the hull's accelerations (3) and to
 # the velocity terms (N x 5); then the belt's, per station: the wheel centre in the belt frame and its rate per
 # arm rotation, the arm rate and the belt's moment (6 blocks of N)
 _W_M, _W_B, _W_A, _W_T, _W_ACC, _W_BELT = 0, 9, 12, 15, 19, 22
-_W_FIXED = _W_BELT + 6 * MAX_CIRCLES
+_W_FIXED = _W_BELT + SCRATCH_SIZE
 _W_PER_STATION = 5
 #: The workspace of :func:`rhs`: WORK_FIXED + WORK_PER_STATION per station (the integrators allocate it).
 WORK_FIXED, WORK_PER_STATION = _W_FIXED, _W_PER_STATION + 6
@@ -398,14 +398,11 @@ def belt_moments(z, H, S, work, as_built):
         work[o + i], work[o + n + i], work[o + 2 * n + i], work[o + 3 * n + i] = bx, bz, dbx, dbz
         work[o + 4 * n + i] = z[i]
         work[o + 5 * n + i] = -S[i, R_BM0]
-    c = _W_BELT
-    m = MAX_CIRCLES
     for side in range(int(H[H_NBELT])):
         b0 = N_HULL + side * B_SIZE
         tension, _, _, _ = side_tension(H[b0:b0 + B_SIZE], work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 3 * n],
-                                        work[o + 3 * n:o + 4 * n], work[o + 4 * n:o + 5 * n], work[c:c + m],
-                                        work[c + m:c + 2 * m], work[c + 2 * m:c + 3 * m], work[c + 3 * m:c + 4 * m],
-                                        work[c + 4 * m:c + 5 * m], work[c + 5 * m:c + 6 * m], work[o + 5 * n:o + 6 * n])
+                                        work[o + 3 * n:o + 4 * n], work[o + 4 * n:o + 5 * n],
+                                        work[_W_BELT:_W_BELT + SCRATCH_SIZE], work[o + 5 * n:o + 6 * n])
         if not math.isfinite(tension):
             return FAIL_NONFINITE
     return OK
@@ -762,7 +759,7 @@ def belt_outputs(Z, H, S, out):
     b = np.empty((4, n))
     rates = np.empty(n)
     moments = np.zeros(n)
-    scratch = np.empty((6, MAX_CIRCLES))
+    scratch = np.empty(SCRATCH_SIZE)
     for k in range(Z.shape[0]):
         for i in range(n):
             b[0, i], b[1, i], b[2, i], b[3, i] = belt_place(S[i], Z[k, nq + i], as_built)
@@ -770,5 +767,4 @@ def belt_outputs(Z, H, S, out):
         for side in range(int(H[H_NBELT])):
             b0 = N_HULL + side * B_SIZE
             out[k, side, 0], out[k, side, 1], out[k, side, 2], out[k, side, 3] = side_tension(
-                H[b0:b0 + B_SIZE], b[0], b[1], b[2], b[3], rates, scratch[0], scratch[1], scratch[2], scratch[3],
-                scratch[4], scratch[5], moments)
+                H[b0:b0 + B_SIZE], b[0], b[1], b[2], b[3], rates, scratch, moments)
