@@ -344,8 +344,8 @@ def _check_wraps(centres, radii, convex, where):
 
 def belt_statics(belt: Belt, loop, side: int, where="[vehicle.track]") -> BeltStatics:
     """The belt of side ``side`` (0 left, 1 right) at static (docs/track.md, "Statics"): the idler placed where its
-    shoes' length puts it (constant and spring tensioners; brentq on the travel) and the static tension."""
-    from scipy.optimize import brentq
+    shoes' length puts it (constant and spring tensioners; Brent's root of the travel) and the static tension."""
+    from .._roots import brent_root  # not scipy.optimize: its import would cost a cold run (trackride._roots)
 
     centres, radii, convex, slots, idler = loop
     centres = centres.copy()
@@ -369,7 +369,7 @@ def belt_statics(belt: Belt, loop, side: int, where="[vehicle.track]") -> BeltSt
             raise ParameterError(f"{where}: {belt.shoes[side]} shoes of {belt.shoe_pitch_m:g} m ({target:.4f} m) do not close "
                                  f"the loop with the idler within {hi:g} m of idler_m (its length there: "
                                  f"{at(0.0)[1][0]:.4f} m)", key="shoes", value=belt.shoes)
-        travel = brentq(miss, lo, hi, xtol=1e-14, rtol=1e-15)
+        travel = brent_root(miss, lo, hi, xtol=1e-14, rtol=1e-15)
     centres, (length, gx, gz) = at(travel)
     _check_wraps(centres, radii, convex, where)
     g = float(gx[idler] * e[0] + gz[idler] * e[1])

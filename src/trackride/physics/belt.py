@@ -72,13 +72,15 @@ _NEWTON_ITER, _NEWTON_TOL_M = 20, 1e-12
 @kernel(inline=True)
 def belt_span(ax, az, ra, bx, bz, rb):
     """The belt's span from circle A to circle B (both on its left): its unit direction (t_x, t_z) and length [m];
-    NaN where one circle holds the other (D <= |r_a - r_b|)."""
+    NaN where one circle holds the other (D <= |r_a - r_b|). With D e = (dx, dz), the length D cos g =
+    sqrt(D^2 - (r_a - r_b)^2) and t = (D e cos g + D e_perp sin g) / D (one square root, one division)."""
     dx, dz = bx - ax, bz - az
-    d = math.sqrt(dx * dx + dz * dz)
-    ex, ez = dx / d, dz / d
-    sg = (ra - rb) / d
-    cg = math.sqrt(1.0 - sg * sg) if abs(sg) < 1.0 else math.nan
-    return ex * cg - ez * sg, ez * cg + ex * sg, d * cg
+    d2 = dx * dx + dz * dz
+    dr = ra - rb
+    l2 = d2 - dr * dr
+    ln = math.sqrt(l2) if l2 > 0.0 else math.nan
+    inv = 1.0 / d2
+    return (dx * ln - dz * dr) * inv, (dz * ln + dx * dr) * inv, ln
 
 
 @kernel(inline=True)
