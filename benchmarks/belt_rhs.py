@@ -10,8 +10,9 @@ track table, with and without the track system, on one run each:
 
     PYTHONPATH=src python benchmarks/belt_rhs.py [--calls N] [--repeats R]
 
-Times vary with the machine's load (2 shared cores): each line prints the 1-minute load average with it, and
-the ratios within one run are what to compare.
+Times are CPU seconds of this process (``time.process_time``; the compiled loops are single-threaded), the best
+of several: on a loaded machine (2 shared cores) wall time measures the other work too. Each line prints the
+1-minute load average with it.
 """
 
 from __future__ import annotations
@@ -64,9 +65,9 @@ def _ns(fn, n, repeats):
     fn(10)
     best = np.inf
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         fn(n)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     return 1e9 * best / n
 
 
@@ -76,9 +77,9 @@ def case(plant, terrain, track_model, calls, repeats, **run):
     U, t, _ = run_setup(mdl, T, z0, 1000.0, "fast", "DOP853", FAST_RTOL, {}, False)
     best, out = np.inf, None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         out = integrate_model(mdl, T, W, U, z0, t, FAST_RTOL)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, time.process_time() - t0)
     Z, c = out[0][:out[2]], out[4]
     Zs = np.ascontiguousarray(Z[:: max(1, Z.shape[0] // 200)])
     w, u = np.ascontiguousarray(W[W.shape[0] // 2]), np.zeros(2 * mdl.n_stations)
@@ -98,7 +99,7 @@ def report(label, r):
     belt_part = "" if not np.isfinite(r["belt_ns"]) else (
         f"; belt_moments {r['belt_ns']:.0f} ns ({r['belt_ns'] / r['rhs_ns']:.0%} of the rhs, "
         f"{r['belt_ns'] / max(r['n_belts'], 1):.0f} ns a side)")
-    print(f"{label:<44} {1e3 * r['time_s']:8.1f} ms ({r['duration_s'] / r['time_s']:5.0f}x real time) "
+    print(f"{label:<44} {1e3 * r['time_s']:8.1f} ms CPU ({r['duration_s'] / r['time_s']:5.0f}x real time) "
           f"steps {r['steps']:6d} rejected {r['rejected']:5d} rhs {r['rhs_evals']:7d} events {r['events']:5d} | "
           f"rhs {r['rhs_ns']:6.0f} ns a call{belt_part}; rhs evaluations alone {1e3 * own:.1f} ms "
           f"({own / r['time_s']:.0%} of the run)  [load {os.getloadavg()[0]:.1f}]", flush=True)
