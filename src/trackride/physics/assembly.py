@@ -679,7 +679,7 @@ OUT_NAMES = (
 N_OUT = len(OUT_NAMES)
 
 
-@kernel
+@kernel(inline=True)
 def station_outputs(row, phi_l, rate, rise, rise_rate, w, w_rate, u_c, u_f, out):
     """One station's signals at one state (the order of :data:`OUT_NAMES`); NaN where not assembled.
 
@@ -721,7 +721,7 @@ def station_outputs(row, phi_l, rate, rise, rise_rate, w, w_rate, u_c, u_f, out)
     return status
 
 
-@kernel(nrt=True)
+@kernel
 def outputs(Z, W, U, H, S, out):
     """Signals of a run at every sample: per station (N, N_OUT) columns into ``out`` (n_samples, N, N_OUT)."""
     n = S.shape[0]

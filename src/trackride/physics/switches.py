@@ -39,8 +39,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .._jit import kernel
 from . import assembly as asm
 from .laws import STOPS_ELASTIC, TRACK_BILATERAL, TRACK_LOSSY
@@ -143,7 +141,7 @@ def switch_count(H, S):
     return S.shape[0] * N_SWITCH + int(H[asm.H_NBELT])
 
 
-@kernel(nrt=True)  # a belt's function allocates its scratch
+@kernel  # without the runtime (its row views uncounted); the belts' function that allocates has its own
 def switches(z, w, u, H, S, mode, g):
     """Every station's switching functions at state ``z`` (the layout of :func:`~.assembly.rhs`) into ``g``."""
     n = S.shape[0]
@@ -168,16 +166,16 @@ def switch_modes(z, H, S, mode):
     return changed
 
 
-@kernel(nrt=True)  # a belt's function allocates its scratch
+@kernel  # without the runtime, as switches
 def switch_value(z, w, u, H, S, mode, k, scratch):
-    """Switching function ``k`` alone (one station's are computed, into ``scratch`` of N_SWITCH)."""
+    """Switching function ``k`` alone (one station's, or the belts' (at most 2), are computed into ``scratch`` of
+    N_SWITCH)."""
     n = S.shape[0]
     nq = n + int(H[asm.H_NH])
     i = k // N_SWITCH
     if i >= n:  # a belt's
-        margins = np.empty(int(H[asm.H_NBELT]))
-        asm.belt_slack_margins(z, H, S, margins)
-        return margins[k - N_SWITCH * n]
+        asm.belt_slack_margins(z, H, S, scratch)
+        return scratch[k - N_SWITCH * n]
     s, s_rate = asm.track_compression_at(z, w, H, S, i)
     station_switches(S[i], z[nq + i], z[i], s, s_rate, u[2 * i], mode[N_MODE * i:N_MODE * (i + 1)], scratch)
     return scratch[k - N_SWITCH * i]

@@ -157,6 +157,7 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
     znew = np.empty(n)
     ztmp = np.empty(n)
     dz = np.empty(n)
+    stage = np.empty(n)  # a stage's derivative, copied into its row of K (a row view of K would be reference-counted)
     Q = np.empty((n, 4))
     rates = input_rates(kind, H)
     w = np.zeros(2 * nw if rates else nw)
@@ -269,7 +270,7 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
                             acc += _A[s_, m] * K[m, i]
                         ztmp[i] = z[i] + h * acc
                     _inputs_at(W, seg, slope, t + _C[s_] * h - ta, w)
-                    st = evaluate(kind, ztmp, w, u, H, S, work, K[s_])
+                    st = evaluate(kind, ztmp, w, u, H, S, work, stage)
                 else:
                     for i in range(n):
                         acc = 0.0
@@ -277,8 +278,10 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
                             acc += _B[m] * K[m, i]
                         znew[i] = z[i] + h * acc
                     _inputs_at(W, seg, slope, (tb if last else t + h) - ta, w)
-                    st = evaluate(kind, znew, w, u, H, S, work, K[6])
+                    st = evaluate(kind, znew, w, u, H, S, work, stage)
                 n_rhs += 1
+                for i in range(n):
+                    K[s_, i] = stage[i]
                 if st != OK:
                     ok = False
                     cause = st

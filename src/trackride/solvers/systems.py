@@ -71,7 +71,7 @@ def switch_count(kind, H, S):
     return sw.switch_count(H, S)
 
 
-@kernel(nrt=True)  # a belt's function allocates its scratch
+@kernel
 def switches(kind, z, w, u, H, S, mode, g):
     """The switching functions of system ``kind`` at state ``z`` into ``g``."""
     if kind != SYSTEM_LINEAR:
@@ -86,7 +86,7 @@ def switch_modes(kind, z, H, S, mode):
     return sw.switch_modes(z, H, S, mode)
 
 
-@kernel(nrt=True)  # a belt's function allocates its scratch
+@kernel
 def switch_value(kind, z, w, u, H, S, mode, k, scratch):
     """Switching function ``k`` of system ``kind`` at state ``z``."""
     if kind == SYSTEM_LINEAR:
