@@ -51,7 +51,7 @@ def rod_offset(phi, lc, lp, th0, delta):
     return lc * (np.cos(th0) - np.cos(th0 - phi)) + lp * np.sin(delta)
 
 
-@kernel
+@kernel(inline=True)
 def strut_kinematics_c(phi, lc, lp, th0, cos_th0, sin_th0, lp_sin_delta, lp_cos_delta):
     """Eqs. (1) and (3) together: (x [m], f1 = dx/dphi [m/rad]) at arm rotation ``phi`` [rad].
 
@@ -88,7 +88,7 @@ def strut_lever(phi, lc, lp, th0, delta):
     return strut_kinematics(phi, lc, lp, th0, delta)[1]
 
 
-@kernel
+@kernel(inline=True)
 def wheel_rise_c(phi_l, rho_l, cos_rho_l, arm_length_m):
     """Sect. 5.2: X_phi = L cos(rho_l) - L cos(rho_l + phi_l) [m], the wheel's rise relative to the hull
     (``cos_rho_l`` = cos(rho_l), the static arm's constant, passed in)."""
@@ -101,7 +101,7 @@ def wheel_rise(phi_l, rho_l, arm_length_m):
     return wheel_rise_c(phi_l, rho_l, np.cos(rho_l), arm_length_m)
 
 
-@kernel
+@kernel(inline=True)
 def wheel_lever(phi_l, rho_l, arm_length_m):
     """Sect. 5.2: L_phi = L sin(rho_l + phi_l) = dX_phi/dphi_l [m], the horizontal arm length."""
     return arm_length_m * np.sin(rho_l + phi_l)

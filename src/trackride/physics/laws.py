@@ -62,7 +62,7 @@ STOPS_NONE, STOPS_ELASTIC = 0, 1
 DAMPER_LINEAR = 0
 
 
-@kernel
+@kernel(inline=True)
 def track_force(code, s, k_t):
     """Track force on the wheel [N] at total compression ``s`` [m]: the paper's linear spring
     (``code`` 0, pulls in tension) or a unilateral one (``code`` 1, zero on lift-off)."""
@@ -71,7 +71,7 @@ def track_force(code, s, k_t):
     return k_t * s
 
 
-@kernel
+@kernel(inline=True)
 def contact_force(code, s, s_rate, k_t, c_t, xs, fs, ds, n):
     """The force of a wheel's contact with its track and the ground [N] at total compression ``s`` [m] and
     compression rate ``s_rate`` [m/s]: the track laws of :func:`track_force` (codes 0, 1), or a lossy contact
@@ -91,7 +91,7 @@ def contact_force(code, s, s_rate, k_t, c_t, xs, fs, ds, n):
     return max(spring + c_t * s_rate, 0.0)
 
 
-@kernel
+@kernel(inline=True)
 def stop_moment(code, phi_l, k_stop, phi_rebound_l, phi_bump_l):
     """Moment of the elastic rebound and bump stops on the arm [N m], positive towards bump.
 

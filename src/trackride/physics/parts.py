@@ -139,7 +139,7 @@ def telescopic_geometry(phi, ax, az, hx, hz):
     return length0 - length, -(dx * dpx + dz * dpz) / length
 
 
-@kernel
+@kernel(inline=True)
 def damper_law_force(code, c, c_ext, f_blow, c_blow, v, tab_v, tab_f, tab_d, n_tab):
     """A damper's force [N] resisting compression at compression rate ``v`` [m/s].
 

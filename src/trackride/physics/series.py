@@ -43,7 +43,7 @@ SERIES_RANGE_RAD = math.radians(30.0)
 SECANT_SMALL_RAD = 1e-7
 
 
-@kernel
+@kernel(inline=True)
 def secant_factor(phi_l, x_dyn, phi_st, lc, lp, th0, delta):
     """Eq. (2) read about static equilibrium: f = x_dyn / phi_l [m/rad] (scalars).
 
@@ -56,7 +56,7 @@ def secant_factor(phi_l, x_dyn, phi_st, lc, lp, th0, delta):
     return x_dyn / phi_l
 
 
-@kernel
+@kernel(inline=True)
 def series_stiffness(phi_l, f, l2, t_st, coeffs):
     """Eq. (11): K(phi_l) [N m/rad] = T_st sum_k c_k u^k phi_l^(k-1), u = f / l2, ``coeffs`` = c_1..c_N.
 
@@ -70,7 +70,7 @@ def series_stiffness(phi_l, f, l2, t_st, coeffs):
     return t_st * u * acc
 
 
-@kernel
+@kernel(inline=True)
 def track_series_stiffness_k(phi_l, k1, k2):
     """Eq. (14) in the paper's constants: k_t(phi_l) = k1 {phi/2 - phi^3/24} + k2 {1 - phi^2/6 + phi^4/120} [N/rad],
     k1 = k_t L cos(rho_l), k2 = k_t L sin(rho_l) (misprint 1 corrected; Eq. (13) divided by phi_l)."""
@@ -90,7 +90,7 @@ def wheel_rise_series(phi_l, rho_l, arm_length_m):
     return track_series_stiffness(phi_l, rho_l, arm_length_m, 1.0) * phi_l
 
 
-@kernel
+@kernel(inline=True)
 def gravity_series_stiffness_k(phi_l, wl_sin, wl_cos):
     """k_g(phi_l) [N m/rad] in its constants W L sin(rho), W L cos(rho) [N m]: the series of
     W L (sin(rho+phi) - sin rho) / phi, with sin(rho+phi) - sin(rho) = sin(rho)(cos phi - 1) + cos(rho) sin(phi)."""

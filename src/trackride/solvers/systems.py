@@ -45,7 +45,7 @@ def linear_rhs(z, w, u, H, out):
     return assembly.OK
 
 
-@kernel
+@kernel(inline=True)
 def evaluate(kind, z, w, u, H, S, work, out):
     """dz/dt of system ``kind`` (module docstring); returns a status code."""
     if kind == SYSTEM_LINEAR:
