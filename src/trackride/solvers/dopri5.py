@@ -70,7 +70,7 @@ _LOCATE_TOL_S, _LOCATE_ITER, _EDGE, _MAX_RETAKE = 1e-13, 100, 5e-4, 3
 _GRAZE_POINTS = 3
 
 
-@kernel
+@kernel(inline=True)
 def _inputs_at(W, k, slope, dt, w):
     """The inputs at ``dt`` into knot interval ``k``: the heights, then (where ``w`` has room) their rates, the
     interval's slopes (one interpolant: the rates are exactly the heights' derivatives)."""
