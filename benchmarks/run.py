@@ -21,12 +21,21 @@
    against the default before events (rtol 1e-6, no events), on a case with wheels lifting off
    (``tests/data/symmetric-torsion-5x2.toml`` on 3-in and 1.5-in courses at 15 km/h) and on one
    without (the station of part 1); and the limit of the station's computation on this machine:
-   the right-hand side's own cost times the evaluations the knots and samples need at least.
+   the right-hand side's own cost (on the run's own sampled states) times the evaluations the
+   knots and samples need at least, and times those the error control needs.
+
+``--only speed`` runs parts 1 and 5 and ends with issue 24's speed goals from that one run: plain
+``solve_ivp`` / ``simulate`` (goal >= 500x), the events' cost on the lift-off case (the default
+against the default before events, goal <= 2x) and on the lift-off-free station (events on
+against off, <= 1.1x). The machine's load average is printed before and after: on a shared
+machine the times move together with it, and the ratios within one run are what to compare
+(``--cpu-time`` times the in-process parts by CPU time, which time slicing does not inflate).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import subprocess
@@ -45,13 +54,19 @@ from trackride.solvers.inputs import ground_inputs
 from trackride.solvers.simulate import FAST_RTOL
 
 
+#: The clock of the in-process timings: wall time, or with ``--cpu-time`` the process's CPU time (on a shared
+#: machine the other processes' load then counts only through the caches and cores they share).
+CLOCK = [time.perf_counter]
+
+
 def median_time(fn, repeats):
     fn()  # warm-up (compilation, caches)
     times, out = [], None
+    clock = CLOCK[0]
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(clock() - t0)
     return statistics.median(times), out
 
 
@@ -100,12 +115,17 @@ def main():
     ap.add_argument("--sweep-cases", type=int, default=1000, help="cases in the sweep benchmark")
     ap.add_argument("--skip-multibody", action="store_true")
     ap.add_argument("--skip-sweep", action="store_true")
-    ap.add_argument("--only", choices=("station", "vehicle", "cli", "sweep", "events"), default=None,
-                    help="run one part only")
+    ap.add_argument("--only", choices=("station", "vehicle", "cli", "sweep", "events", "speed"), default=None,
+                    help="run one part only (speed: parts 1 and 5 and issue 24's goals)")
+    ap.add_argument("--cpu-time", action="store_true",
+                    help="time the in-process parts by the process's CPU time (a shared machine), not wall time")
     args = ap.parse_args()
+    if args.cpu_time:
+        CLOCK[0] = time.process_time
     import numba
 
-    print(f"trackride {tr.__version__} benchmarks: {os.cpu_count()} cores, numba threads {numba.config.NUMBA_NUM_THREADS}")
+    print(f"trackride {tr.__version__} benchmarks: {os.cpu_count()} cores, numba threads "
+          f"{numba.config.NUMBA_NUM_THREADS}; {_load()}; in-process times are {'CPU' if args.cpu_time else 'wall'} time")
     st = tr.load_station("representative-mbt")
     prof = tr.load_terrain("rms-course-2in")
     speed, duration = 20.0, 20.0
@@ -115,10 +135,16 @@ def main():
     main_parts(args, st, prof, run, T, W, t_s, duration, speed)
 
 
+def _load():
+    one, five, _ = os.getloadavg()
+    return f"load average {one:.2f} (1 min), {five:.2f} (5 min)"
+
+
 def main_parts(args, st, prof, run, T, W, t_s, duration, speed):
     only = args.only
-    if only in (None, "station"):
-        _station_part(args, st, prof, run, T, W, t_s, duration, speed)
+    station = events = None
+    if only in (None, "station", "speed"):
+        station = _station_part(args, st, prof, run, T, W, t_s, duration, speed)
     if only in (None, "vehicle"):
         _vehicle_part(args, prof, run, duration, speed)
     if only in (None, "cli"):
@@ -127,8 +153,30 @@ def main_parts(args, st, prof, run, T, W, t_s, duration, speed):
               f"bare `python -c \"import numpy, scipy.integrate\"`: {bare:.2f} s; ratio {cold / bare:.1f}")
     if only in (None, "sweep") and not args.skip_sweep:
         _sweep_part(args)
-    if only in (None, "events"):
-        _events_part(args, st, T, W, t_s, duration)
+    if only in (None, "events", "speed"):
+        events = _events_part(args, st, T, W, t_s, duration)
+    if station is not None and events is not None:
+        _goals(station, events)
+    print(f"\nafter the run: {_load()}")
+
+
+def _goals(station, events):
+    """Issue 24's speed goals, from the figures of one run."""
+    ratio = station["plain"] / station["simulate"]
+    print("\nIssue 24's speed goals, this run:")
+    print(f"  plain solve_ivp (RK45, Python rhs, {station['plain_rtol']:g}) / simulate(): {ratio:.0f}x (goal >= 500x; "
+          f"{1e3 * station['plain']:.0f} ms / {1e3 * station['simulate']:.2f} ms)")
+    # the goals as issue 24 reads them: on the lift-off case the default against the default before events (its
+    # tolerance is part of what events need to converge), on the lift-off-free station events on against off
+    for label, (cost, on_off, goal_default, goal_on_off) in events["cost"].items():
+        print(f"  events, {label}: the default (rtol {FAST_RTOL:g}, events) {cost:.2f}x the default before events "
+              f"(rtol 1e-6, no events){goal_default}; events on / off at the default rtol {on_off:.2f}x{goal_on_off}")
+    outside = max(0.0, station["simulate"] - station["kernel"])
+    print(f"  simulate()'s time outside the kernel (inputs, outputs, Result): {1e3 * outside:.2f} ms")
+    print(f"  the ratio with a kernel at the error control's own steps and the samples, nothing but the right-hand "
+          f"side, no rejections: {station['plain'] / (events['steps_s'] + outside):.0f}x; at the floor of one step a "
+          f"knot and one evaluation a sample (the kernel {events['above_floor']:.2f}x above it): "
+          f"{station['plain'] / (events['floor_s'] + outside):.0f}x")
 
 
 def _station_part(args, st, prof, run, T, W, t_s, duration, speed):
@@ -164,7 +212,7 @@ def _station_part(args, st, prof, run, T, W, t_s, duration, speed):
           rows, t_kernel, duration)
     print(f"simulate() runs at {duration / t_sim:.0f}x real time; plain solve_ivp / simulate: {t_plain / t_sim:.0f}x"
           + (f"; multibody / simulate: {t_mb / t_sim:.0f}x" if t_mb else ""))
-    return t_kernel
+    return {"kernel": t_kernel, "simulate": t_sim, "plain": t_plain, "plain_rtol": rtol}
 
 
 def _documented_tracked(preset):
@@ -265,26 +313,35 @@ def _kernel_case(plant, left, right, speed, duration, start, **opts):
     return mdl, T, W, U, z0, t
 
 
-def _rhs_ns(model, z, w, u, n=200_000):
-    """The compiled right-hand side's own cost [ns per call], in a compiled loop (no Python between calls)."""
+def _rhs_ns(model, Z, Ws, u, repeats=10):
+    """The compiled right-hand side's own cost [ns per call] at the states ``Z`` (n, n_states) and inputs ``Ws``
+    (n, n_w) of a run, in a compiled loop (no Python between calls); the best of ``repeats`` passes."""
     import numba
 
     from trackride.physics import assembly as asm
 
     @numba.njit(cache=False)
-    def loop(z, w, u, H, S, work, out, n):
+    def loop(Z, Ws, u, H, S, work, z, w, out):
         acc = 0.0
-        for k in range(n):
-            z[0] += 1e-12  # a new state each call: nothing to hoist
+        for k in range(Z.shape[0]):
+            for i in range(z.shape[0]):  # copied, as the kernel's stages are (a row view would be reference-counted)
+                z[i] = Z[k, i]
+            for i in range(w.shape[0]):
+                w[i] = Ws[k, i]
             asm.rhs(z, w, u, H, S, work, out)
             acc += out[0]
         return acc
 
     work, out = np.empty(asm.work_size(model.n_stations)), np.empty(model.n_states)
-    loop(z.copy(), w, u, model.H, model.S, work, out, 10)
-    t0 = time.perf_counter()
-    loop(z.copy(), w, u, model.H, model.S, work, out, n)
-    return 1e9 * (time.perf_counter() - t0) / n
+    z, w = np.empty(model.n_states), np.empty(Ws.shape[1])
+    loop(Z[:10], Ws[:10], u, model.H, model.S, work, z, w, out)
+    best = math.inf
+    clock = CLOCK[0]
+    for _ in range(repeats):
+        t0 = clock()
+        loop(Z, Ws, u, model.H, model.S, work, z, w, out)
+        best = min(best, clock() - t0)
+    return 1e9 * best / Z.shape[0]
 
 
 def _events_part(args, st, T, W, t_s, duration):
@@ -300,8 +357,10 @@ def _events_part(args, st, T, W, t_s, duration):
     smooth = (smooth_model, T, W, np.zeros((T.size, 2)), smooth_model.initial_state(), t_s)
     print("\n5. Event location: the compiled kernel, median of runs [ms] and rhs evaluations")
     print(f"{'case':<44} {'setting':<26} {'time [ms]':>10} {'rhs':>8} {'events':>7} {'x before':>9}")
-    for label, (mdl, T_, W_, U_, z0, t_) in (("wheels lifting off (5x2 torsion, 15 km/h)", lift),
-                                            ("no lift-off (station, 20 km/h)", smooth)):
+    cost = {}
+    goals = {"wheels lifting off (5x2 torsion, 15 km/h)": (" (goal <= 2x)", ""),
+             "no lift-off (station, 20 km/h)": ("", " (goal <= 1.1x)")}
+    for label, (mdl, T_, W_, U_, z0, t_) in zip(goals, (lift, smooth)):
         rows = {}
         for name, rtol, events in (("before: rtol 1e-6, no events", 1e-6, False), ("rtol 1e-6, events", 1e-6, True),
                                    (f"default: rtol {FAST_RTOL:g}, no events", FAST_RTOL, False),
@@ -315,22 +374,30 @@ def _events_part(args, st, T, W, t_s, duration):
                   f"{t_run / base:>9.2f}")
         on, off = rows[f"default: rtol {FAST_RTOL:g}, events"][0], rows[f"default: rtol {FAST_RTOL:g}, no events"][0]
         print(f"{'':<44} cost of events at the default rtol: {on / off:.2f}x")
-    # the limit of the station's computation: every knot interval needs one step of 6 evaluations (FSAL), every
-    # sample one evaluation for its derivative; the right-hand side's cost is measured alone
+        cost[label] = (on / base, on / off, *goals[label])
+    # the limit of the station's computation: every knot interval needs at least one step of 6 evaluations (FSAL),
+    # every sample off a knot one evaluation for its derivative (a sample on a knot takes the step's own); the
+    # right-hand side's cost is measured alone, at the run's own sampled states
     mdl = smooth_model
-    ns = _rhs_ns(mdl, np.full(mdl.n_states, 1e-3), np.zeros(1), np.zeros(2))
     t_kernel, out = median_time(lambda: integrate_model(mdl, T, W, smooth[3], mdl.initial_state(), t_s, FAST_RTOL),
                                 args.repeats)
     c = out[4]
-    floor = (6 * (T.size - 1) + t_s.size) * ns * 1e-9
+    ns = _rhs_ns(mdl, out[0], np.interp(t_s, T, W[:, 0])[:, None], np.zeros(2))
+    near = np.clip(np.searchsorted(T, t_s), 1, T.size - 1)
+    on_knot = np.minimum(np.abs(T[near] - t_s), np.abs(T[near - 1] - t_s)) <= 1e-12 * max(1.0, T[-1])
+    off = int(t_s.size - np.count_nonzero(on_knot))
+    floor = (6 * (T.size - 1) + off) * ns * 1e-9
+    steps = (6 * c.steps + off) * ns * 1e-9
     at_work = c.rhs_evaluations * ns * 1e-9
     print(f"\nstation kernel: {1e3 * t_kernel:.2f} ms for {duration:g} s; {T.size - 1} knot intervals, {c.steps} steps "
           f"({c.steps / (T.size - 1):.2f} a knot), {c.rejected_steps} rejected, {c.rhs_evaluations} rhs evaluations "
-          f"({t_s.size} of them for the samples' derivatives)")
-    print(f"rhs alone: {ns:.0f} ns a call; the kernel's own evaluations at that cost: {1e3 * at_work:.2f} ms "
-          f"({t_kernel / at_work:.2f}x of it in the kernel); the floor of one step a knot and one evaluation a "
-          f"sample: {1e3 * floor:.2f} ms, the kernel {t_kernel / floor:.2f}x above it")
-
+          f"({off} of them for the derivatives at the {t_s.size} samples, those off a knot)")
+    print(f"rhs alone: {ns:.0f} ns a call at the run's states; the kernel's own evaluations at that cost: "
+          f"{1e3 * at_work:.2f} ms ({t_kernel / at_work:.2f}x of it in the kernel); the error control's accepted "
+          f"steps and the samples, at that cost: {1e3 * steps:.2f} ms (the kernel {t_kernel / steps:.2f}x above it); "
+          f"the floor of one step a knot and one evaluation a sample: {1e3 * floor:.2f} ms, the kernel "
+          f"{t_kernel / floor:.2f}x above it")
+    return {"cost": cost, "floor_s": floor, "steps_s": steps, "above_floor": t_kernel / floor}
 
 if __name__ == "__main__":
     main()
