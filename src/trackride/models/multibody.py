@@ -53,7 +53,7 @@ from ..physics.gas_spring import gas_pressure_of
 from ..physics.kinematics import rod_offset_of as rod_offset
 from ..physics.kinematics import strut_compression_of as strut_compression
 from ..physics.kinematics import strut_lever_of as strut_lever
-from ..physics.laws import ElasticStops, track_law
+from ..physics.laws import ElasticStops, LossyContact, contact_force, track_law
 from ..statics import equilibrium
 
 __all__ = [
@@ -78,6 +78,8 @@ _STRUT_REFERENCE_M = 1.0
 _VOLUME_CAP = 1.0 - 1e-9
 #: Radius of gyration of the piston [m] (its rotations are held by the prismatic joint).
 _PISTON_GYRATION_M = 0.05
+#: The empty table a linear lossy contact passes to the contact kernel.
+_NO_TABLE = np.zeros(1)
 
 
 def exudyn_available() -> bool:
@@ -179,6 +181,7 @@ class StationHandles:
     x_ref_m: float  # strut compression at build [m]
     keep: list = field(default_factory=list)  # symbolic user functions must outlive the system
     arm_body: object = None  # the arm + wheel body (for loads on it)
+    ground_rate: list = field(default_factory=lambda: [0.0])  # dY/dt [m/s] under the wheel (set_track_input)
 
 
 def add_hull(mbs, mass_kg, inertia_kgm2, position_m, gravity_mps2, held_axes):
@@ -228,6 +231,7 @@ def add_station(mbs, hull, station, placement, *, contact="bilateral", stops=Tru
     W = O + plane_to_hull(wheel_position(s, placement.phi_rad))
     arm_dir = (W - O) / s.arm_length_m
     keep = []
+    ground_rate = [0.0]
     # arm + wheel: node at the wheel centre, body frame = global frame at build
     mass, com, inertia = _arm_inertia(s, arm_mass_fraction, arm_dir)
     arm_inertia = RigidBodyInertia(mass=mass, inertiaTensor=inertia, com=com, inertiaTensorAtCOM=True)
@@ -238,11 +242,12 @@ def add_station(mbs, hull, station, placement, *, contact="bilateral", stops=Tru
         from .multibody_torsion import add_torsion_parts
 
         add_torsion_parts(mbs, hull, arm, s, O, W, placement, stops, keep)
-        track = _add_track(mbs, arm, s, placement, W, contact, keep)
+        track = _add_track(mbs, arm, s, placement, W, contact, keep, ground_rate)
         return StationHandles(station=s, placement=placement, arm_node=mbs.GetObject(arm)["nodeNumber"],
                               piston_node=None, track=track, track_offset_m=float(placement.track_free_z_m - W[2]),
                               axis=None, piston_rel_m=None, wheel_m=W,
-                              x_ref_m=float(s.damper_mount.geometry(placement.phi_rad)[0]), keep=keep, arm_body=arm)
+                              x_ref_m=float(s.damper_mount.geometry(placement.phi_rad)[0]), keep=keep, arm_body=arm,
+                              ground_rate=ground_rate)
     geo = station_geometry(s, placement.phi_rad)
     geo0 = station_geometry(s, 0.0)
     e_a2, _ = cylinder_frame(s)
@@ -272,7 +277,7 @@ def add_station(mbs, hull, station, placement, *, contact="bilateral", stops=Tru
     strut = mbs.AddObject(ObjectConnectorSpringDamper(markerNumbers=[m_head, m_pis], referenceLength=_STRUT_REFERENCE_M))
     keep.append(CreateSymbolicUserFunction(mbs, strut_force, "springForceUserFunction", strut))
     mbs.SetObjectParameter(strut, "springForceUserFunction", keep[-1])
-    track = _add_track(mbs, arm, s, placement, W, contact, keep)
+    track = _add_track(mbs, arm, s, placement, W, contact, keep, ground_rate)
     offset = float(placement.track_free_z_m - W[2])
     if stops:
         k_stop, phi_ref, phi_bump = s.stop_stiffness, placement.phi_rad, s.bump_stop_angle_rad
@@ -287,7 +292,7 @@ def add_station(mbs, hull, station, placement, *, contact="bilateral", stops=Tru
     return StationHandles(station=s, placement=placement, arm_node=mbs.GetObject(arm)["nodeNumber"],
                           piston_node=mbs.GetObject(piston)["nodeNumber"], track=track, track_offset_m=offset, axis=axis,
                           piston_rel_m=P - hull.position_m, wheel_m=W, x_ref_m=float(strut_compression(placement.phi_rad, s)),
-                          keep=keep, arm_body=arm)
+                          keep=keep, arm_body=arm, ground_rate=ground_rate)
 
 
 def wheel_position(station, phi):
@@ -296,9 +301,13 @@ def wheel_position(station, phi):
     return station.arm_length_m * np.array([math.sin(ang), -math.cos(ang)])
 
 
-def _add_track(mbs, arm, s, placement, W, contact, keep):
+def _add_track(mbs, arm, s, placement, W, contact, keep, ground_rate):
     """The track: a spring on the wheel centre's vertical coordinate, force k_t (offset - u_z) with offset
-    z_free - z_W + Y (bilateral: Exudyn's linear law; unilateral: a symbolic law that never pulls)."""
+    z_free - z_W + Y (bilateral: Exudyn's linear law; unilateral: a symbolic law that never pulls), or the track
+    system's lossy contact (a :class:`~trackride.physics.laws.LossyContact`): a Python law that calls the lumped
+    models' own kernel :func:`~trackride.physics.laws.contact_force` at the compression offset - u_z and its rate
+    dY/dt - u_z'. The ground's rate is not a coordinate Exudyn sees (the ground node stands still; Y moves the
+    offset, a parameter): it is ``ground_rate[0]`` [m/s], set with Y by :func:`set_track_input`."""
     import exudyn as exu
     from exudyn.advancedUtilities import CreateSymbolicUserFunction
     from exudyn.itemInterface import MarkerNodeCoordinate, NodePointGround, ObjectConnectorCoordinateSpringDamper
@@ -308,6 +317,20 @@ def _add_track(mbs, arm, s, placement, W, contact, keep):
     m_ground = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=n_ground, coordinate=0))
     m_wheel_z = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.GetObject(arm)["nodeNumber"], coordinate=2))
     offset = float(placement.track_free_z_m - W[2])
+    if isinstance(contact, LossyContact):
+        code, k, c = contact.code, contact.stiffness_n_per_m, contact.damping_ns_per_m
+        # the parameters Exudyn reads for its Jacobian of the connector; the force is the user function's
+        track = mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_ground, m_wheel_z], stiffness=k,
+                                                                    damping=c, offset=offset))
+
+        def lossy(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
+            # the connector's force pulls the wheel down when positive: minus the contact's push
+            return -contact_force(code, offset - displacement, ground_rate[0] - velocity, k, c, _NO_TABLE, _NO_TABLE,
+                                  _NO_TABLE, 0)
+
+        keep.append(lossy)
+        mbs.SetObjectParameter(track, "springForceUserFunction", lossy)
+        return track
     track = mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_ground, m_wheel_z],
                                                                 stiffness=s.track_stiffness_n_per_m, offset=offset))
     if contact == "unilateral":
@@ -321,13 +344,18 @@ def _add_track(mbs, arm, s, placement, W, contact, keep):
     return track
 
 
-def set_track_input(mbs, handles, y_m):
-    """Set the ground input Y [m] under each station (the tracks' offsets), one value per handle."""
+def set_track_input(mbs, handles, y_m, rates_mps=None):
+    """Set the ground input Y [m] under each station (the tracks' offsets), one value per handle, and its rate
+    dY/dt [m/s] (``rates_mps``; None: the ground at rest), which only a lossy contact's damper reads."""
     y_m = np.asarray(y_m, dtype=float)
     if y_m.shape != (len(handles),):
         raise ParameterError(f"ground inputs of shape {y_m.shape}: allowed ({len(handles)},), one per station")
-    for h, y in zip(handles, y_m):
+    rates = np.zeros(len(handles)) if rates_mps is None else np.asarray(rates_mps, dtype=float)
+    if rates.shape != (len(handles),):
+        raise ParameterError(f"ground rates of shape {rates.shape}: allowed ({len(handles)},), one per station")
+    for h, y, r in zip(handles, y_m, rates):
         mbs.SetObjectParameter(h.track, "offset", h.track_offset_m + float(y))
+        h.ground_rate[0] = float(r)
 
 
 # ---- solving and reading -----------------------------------------------------------------------

@@ -83,7 +83,13 @@ offset carrying Y_i(t) (set once per step by a pre-step function); the lever tor
 functions, called at every residual (the notes geometry takes 1.5-1.9 times the physical
 one's time on the 14-station preset: benchmarks/run.py); the gas + damper law, the stops
 and the unilateral track are Exudyn symbolic user functions (expression trees evaluated in
-C++)."""
+C++).
+
+The track as a system (docs/track.md): a vehicle's [vehicle.track.contact] puts its lossy contact under every wheel
+(contact = "unilateral", as the lumped models ask): a Python spring law that calls the lumped models' kernel
+:func:`~trackride.physics.laws.contact_force`, its damper on the compression's rate, the ground's (``run``'s
+``rates_of_t``, from the same knots as the heights) less the wheel's; with ``load_levers`` "lumped" the lever
+torques and wheel forces carry it at the lumped models' wheel height and its rate. A tabulated contact is refused."""
 
 from __future__ import annotations
 
@@ -251,10 +257,12 @@ class MultibodyVehicle:
         self.track_free_z_m = 0.0  # the ground plane's unloaded-track height under the CG [m] (set by the placement)
         for key in ("hull_mass_kg", "pitch_inertia_kgm2", "roll_inertia_kgm2", "gravity_mps2"):
             check_positive(**{f"vehicle.{key}": getattr(vehicle, key, None)})
-        if getattr(vehicle, "track_system", None) is not None:
-            raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: its [vehicle.track] (the belt and the lossy "
-                                 "contact, docs/track.md) is in the lumped models only, not yet in the multibody vehicle; "
-                                 "allowed: a vehicle without [vehicle.track]", key="vehicle.track", value="present")
+        #: the track system's contact under every wheel (docs/track.md): the lumped models' LossyContact, or None
+        self.contact_law = self._contact_law(vehicle, contact)
+        if getattr(vehicle, "belt", None) is not None:
+            raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: its belt ([vehicle.track], docs/track.md) "
+                                 "is in the lumped models only, not yet in the multibody vehicle; allowed: a "
+                                 "[vehicle.track] with a contact alone", key="vehicle.track", value="belt")
         entries = list(getattr(vehicle, "stations", []) or [])
         if not entries:
             raise ParameterError("vehicle.stations: empty (allowed: one or more stations)")
@@ -288,12 +296,33 @@ class MultibodyVehicle:
                                      "docs/formats.md)")
             self.cg_height_m = _number(h, "vehicle.cg_height_m")
         self.spectral_radius, self.newton_tolerance = float(spectral_radius), float(newton_tolerance)
-        self.tracks = [track_law(contact, s.track_stiffness_n_per_m) for s in self.stations]
+        self.tracks = [self.contact_law or track_law(contact, s.track_stiffness_n_per_m) for s in self.stations]
         self.stop_laws = [ElasticStops(s.stop_stiffness, 0.0, s.bump_stop_angle_rad) for s in self.stations]
         #: the relative residual of the static solve the rest comes from: Newton's tolerance, or the fallback's
         #: (multibody.STATIC_FALLBACK_RELATIVE_TOLERANCE) where Exudyn's Newton could not reach it
         self.static_relative_residual = 0.0
         self.placements, self.static = self._place()
+
+    @staticmethod
+    def _contact_law(vehicle, contact):
+        """The vehicle's lossy contact (its [vehicle.track.contact]) or None: the lumped models' own law object,
+        refused with the bilateral track as they refuse it; a tabulated contact is refused here."""
+        from ..physics.laws import LossyContact
+        from .lumped import _track_contact
+
+        law = _track_contact(vehicle, contact)
+        if law is not None and not isinstance(law, LossyContact):
+            raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: its [vehicle.track.contact] is a "
+                                 f"{type(law).__name__} (a force-deflection table); allowed in the multibody vehicle: "
+                                 "the linear lossy contact (stiffness_n_per_m, damping_ns_per_m)",
+                                 key="vehicle.track.contact", value=type(law).__name__)
+        return law
+
+    def _station_contact(self, contact):
+        """What a station's track is built with for the solve's ``contact``: the lossy law in place of the
+        unilateral spring where the vehicle has one (the bilateral placement solves keep the linear spring: at rest
+        the two agree)."""
+        return self.contact_law if contact == "unilateral" and self.contact_law is not None else contact
 
     # ---- build and statics ----------------------------------------------------------------
 
@@ -335,7 +364,8 @@ class MultibodyVehicle:
         sc = exu.SystemContainer()
         mbs = sc.AddSystem()
         hull = add_hull(mbs, self.hull_mass_kg, self.inertia_kgm2, np.zeros(3), self.gravity_mps2, self.hull_held_axes)
-        handles = [add_station(mbs, hull, s, p, contact=contact, stops=self.stops, link_mass_kg=self.link_mass)
+        handles = [add_station(mbs, hull, s, p, contact=self._station_contact(contact), stops=self.stops,
+                               link_mass_kg=self.link_mass)
                    for s, p in zip(self.stations, placements)]
         if self.load_levers != "swung":
             self._add_lever_torques(mbs, hull, handles, contact)
@@ -348,6 +378,7 @@ class MultibodyVehicle:
         import exudyn as exu
 
         pos, rot = exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix
+        vel, ang = exu.OutputVariableType.Velocity, exu.OutputVariableType.AngularVelocity
         lumped = self.load_levers == "lumped"
         rows = []
         for h, s in zip(handles, self.stations):
@@ -356,14 +387,20 @@ class MultibodyVehicle:
                          h.wheel_m - hull.position_m, float(h.wheel_m[2])))
         x_i, y_i = self.x_m, self.y_m
         unilateral = contact == "unilateral"
+        law = self._station_contact(contact)
+        lossy = not isinstance(law, str)
 
         def state(mbs_):
             R = np.asarray(mbs_.GetNodeOutput(hull.node, rot)).reshape(3, 3)
             r_h = np.asarray(mbs_.GetNodeOutput(hull.node, pos))
             return R, r_h
 
-        def track_force(mbs_, row, z_w):
+        def track_force(mbs_, row, z_w, z_rate=0.0):
+            # the station's track law at the wheel height z_w [m] rising at z_rate [m/s] (the lossy contact's damper
+            # reads the compression's rate, the ground's less the wheel's)
             compression = mbs_.GetObjectParameter(row[0].track, "offset") - (z_w - row[5])
+            if lossy:
+                return float(law(compression, row[0].ground_rate[0] - z_rate))
             return max(row[1] * compression, 0.0) if unilateral else row[1] * compression
 
         def lumped_height(R, r_h, r_w, row):
@@ -371,9 +408,23 @@ class MultibodyVehicle:
             rise = (R.T @ (r_w - (r_h + R @ row[3])))[2] - (row[4][2] - row[3][2])
             return lumped_wheel_height(R, r_h, row[4], rise)
 
+        def lumped_rate(mbs_, R, r_h, r_w, row):
+            # the rate of lumped_height: the hull point's, plus the arm's rise rate relative to the hull, L sin(rho)
+            # times the arm's rate, L sin(rho) being minus the wheel's x from its pivot in the hull frame
+            if not lossy:
+                return 0.0
+            v_h, w_h = (np.asarray(mbs_.GetNodeOutput(hull.node, v)) for v in (vel, ang))
+            w_a = np.asarray(mbs_.GetNodeOutput(row[0].arm_node, ang))
+            d = R.T @ (r_w - (r_h + R @ row[3]))
+            return v_h[2] + np.cross(w_h, R @ row[4])[2] - d[0] * float((w_a - w_h) @ R[:, 1])
+
+        def own_rate(mbs_, row):
+            return float(mbs_.GetNodeOutput(row[0].arm_node, vel)[2]) if lossy else 0.0
+
         def net_force(mbs_, row, r_w, R=None, r_h=None):
-            z_w = lumped_height(R, r_h, r_w, row) if lumped else r_w[2]
-            return track_force(mbs_, row, z_w) - row[2]
+            if lumped:
+                return track_force(mbs_, row, lumped_height(R, r_h, r_w, row), lumped_rate(mbs_, R, r_h, r_w, row)) - row[2]
+            return track_force(mbs_, row, r_w[2], own_rate(mbs_, row)) - row[2]
 
         def arm_torque(R, r_h, r_w, row, f):
             # lumped arm lever L sin(alpha + phi), the wheel's distance behind the pivot in the hull frame, less the
@@ -411,8 +462,9 @@ class MultibodyVehicle:
                     # the lumped models' height (the hull's rotation moves the wheel by its static x_i, y_i)
                     R, r_h = state(mbs_)
                     r_w = np.asarray(mbs_.GetNodeOutput(row[0].arm_node, pos))
-                    return [0.0, 0.0, track_force(mbs_, row, lumped_height(R, r_h, r_w, row))
-                            - track_force(mbs_, row, r_w[2])]
+                    return [0.0, 0.0, track_force(mbs_, row, lumped_height(R, r_h, r_w, row),
+                                                  lumped_rate(mbs_, R, r_h, r_w, row))
+                            - track_force(mbs_, row, r_w[2], own_rate(mbs_, row))]
 
                 mbs.CreateTorque(itemNumber=row[0].arm_body, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=on_arm,
                                  show=False)
@@ -543,10 +595,12 @@ class MultibodyVehicle:
 
     # ---- the run -----------------------------------------------------------------------------
 
-    def run(self, inputs_of_t, duration_s, sample_hz=1000.0):
+    def run(self, inputs_of_t, duration_s, sample_hz=1000.0, rates_of_t=None):
         """Integrate over the wheels' ground inputs; return ``(t, out, failure)`` at ``sample_hz``.
 
-        ``inputs_of_t(t)`` returns the array (N,) of the inputs Y_i(t) [m]. ``out`` holds,
+        ``inputs_of_t(t)`` returns the array (N,) of the inputs Y_i(t) [m], ``rates_of_t(t)`` their rates dY_i/dt
+        [m/s] over the step that ends at t (a lossy contact's damper reads them; None: zero, allowed only without
+        one, since the ground's rate is no coordinate of the Exudyn system). ``out`` holds,
         from static equilibrium: ``bounce_m`` (hull CG, up +), ``pitch_rad`` (nose down +),
         ``roll_rad`` (left up +), their ``*_velocity_mps`` / ``*_rate_radps`` and
         ``*_acceleration_mps2`` / ``*_acceleration_radps2`` (from the solver's accelerations),
@@ -564,8 +618,13 @@ class MultibodyVehicle:
         y0 = np.asarray(inputs_of_t(0.0), dtype=float)
         if y0.shape != (self.n,):
             raise ParameterError(f"inputs_of_t(0) has shape {y0.shape}: allowed ({self.n},), one input per station")
+        if rates_of_t is None and self.contact_law is not None and self.contact_law.damping_ns_per_m > 0.0:
+            raise ParameterError("rates_of_t = None: the vehicle's lossy contact damps the compression's rate, which "
+                                 "needs the ground's (allowed: a function of t returning dY_i/dt [m/s], (N,))",
+                                 key="rates_of_t", value=None)
         sc, mbs, hull, handles, sensors, ss, static = self._solve_run_static(duration_s, sample_hz)
-        ok = run_dynamic(mbs, ss, lambda mbs_, t: set_track_input(mbs_, handles, inputs_of_t(t)))
+        ok = run_dynamic(mbs, ss, lambda mbs_, t: set_track_input(mbs_, handles, inputs_of_t(t),
+                                                                   None if rates_of_t is None else rates_of_t(t)))
         t, data = sensor_samples(mbs, sensors, duration_s, sample_hz)
         failure = None if ok else solver_failure(t, self.step_s)
         per = [station_kinematics(h, data["stations"][i]["arm"], data["stations"][i].get("piston"), data["hull"])
@@ -575,9 +634,9 @@ class MultibodyVehicle:
             found = station_failure(t, phi, x, self.stations[i], f"station {i}: ")
             if found is not None and found[0] < n_keep and (failure is None or t[found[0]] <= failure.time_s):
                 n_keep, failure = found[0], found[1]
-        return t[:n_keep], self._outputs(t, data, per, static, inputs_of_t, n_keep), failure
+        return t[:n_keep], self._outputs(t, data, per, static, inputs_of_t, n_keep, rates_of_t), failure
 
-    def _outputs(self, t, data, per, static, inputs_of_t, n):
+    def _outputs(self, t, data, per, static, inputs_of_t, n, rates_of_t=None):
         hull = {k: v[:n] for k, v in data["hull"].items()}
         pitch, roll = hull_attitude(hull["RotationMatrix"])
         w, a = hull["AngularVelocity"], hull["AngularAcceleration"]
@@ -589,15 +648,22 @@ class MultibodyVehicle:
         phi, rate, acc, x, z_w = cols
         z_free = np.array([p.track_free_z_m for p in self.placements])
         k_t = np.array([s.track_stiffness_n_per_m for s in self.stations])
+        z_rate = np.column_stack([data["stations"][i]["arm"]["Velocity"][:n, 2] for i in range(self.n)])
         if self.load_levers == "lumped":  # the lumped models' wheel height (see _add_lever_torques)
             place = np.column_stack([static.wheel_x_m, self.y_m, static.wheel_z_m])  # hull frame, at static
             L, alpha = (np.array([getattr(s, k) for s in self.stations]) for k in ("arm_length_m", "arm_angle_rebound_rad"))
             rise = self._arm_drop(static.phi_st_rad) - L * np.cos(alpha + phi)  # L cos(rho_st) - L cos(rho)
-            z_w = lumped_wheel_height(hull["RotationMatrix"].reshape(n, 1, 3, 3), hull["Position"][:, None, :], place,
-                                      rise)
+            R_n = hull["RotationMatrix"].reshape(n, 1, 3, 3)
+            z_w = lumped_wheel_height(R_n, hull["Position"][:, None, :], place, rise)
+            turned = np.einsum("nsij,sj->nsi", R_n, place)  # the static places turned with the hull
+            z_rate = (hull["Velocity"][:, 2:3] + w[:, None, 0] * turned[..., 1] - w[:, None, 1] * turned[..., 0]
+                      + L * np.sin(alpha + phi) * rate)
         compression = z_free + Y - z_w
+        Y_rate = (np.zeros_like(Y) if rates_of_t is None
+                  else np.array([np.asarray(rates_of_t(tt), dtype=float) for tt in t[:n]]).reshape(n, self.n))
         rise = z_w - (z_free - static.track_load_n / k_t)  # from the static wheel-centre height
-        track = np.column_stack([law(compression[:, i]) for i, law in enumerate(self.tracks)])
+        track = np.column_stack([law(compression[:, i], Y_rate[:, i] - z_rate[:, i])
+                                 for i, law in enumerate(self.tracks)])
         stop = np.column_stack([law(phi[:, i]) for i, law in enumerate(self.stop_laws)]) \
             if self.stops else np.zeros_like(phi)
         return {

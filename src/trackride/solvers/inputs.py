@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import TerrainError
 
-__all__ = ["ground_inputs", "MERGE_S"]
+__all__ = ["ground_inputs", "rates_before", "MERGE_S"]
 
 #: Knot times closer than this [s] are merged (kink error of order slope jump x 1e-9 s).
 MERGE_S = 1e-9
@@ -47,3 +47,12 @@ def ground_inputs(profiles, offsets_m, speed_mps, duration_s, start_m):
         a = start_m + x
         W[:, i] = prof.elevation(a + speed_mps * T) - prof.elevation(a)
     return T, W
+
+
+def rates_before(T, W, t):
+    """The ground inputs' rates dW/dt [m/s] (N,) at time ``t`` [s] from the knots (T (K,), W (K, N)): the slope of
+    the knot interval that ends at or contains ``t`` (a step that ends on a knot took the interval before it). The
+    multibody models set each step's inputs at its end time; the lumped integrators step knot to knot on the same
+    slopes."""
+    k = int(np.clip(np.searchsorted(T, t, side="left") - 1, 0, T.size - 2))
+    return (W[k + 1] - W[k]) / (T[k + 1] - T[k])

@@ -58,7 +58,7 @@ def simulate_multibody_vehicle(vehicle, wheels, left, right, speed_kmh, duration
     """Run the multibody vehicle (``options``: contact, stops, step_s, link_mass_kg, geometry)."""
     from ..models.multibody import DEFAULT_LINK_MASS_KG, DEFAULT_STEP_S
     from ..models.multibody_vehicle import MultibodyVehicle
-    from .inputs import ground_inputs
+    from .inputs import ground_inputs, rates_before
 
     if options.get("arm_mass_fraction"):
         raise ParameterError("arm_mass_fraction: the multibody vehicle lumps each wheel mass at its centre (allowed: 0)",
@@ -78,7 +78,7 @@ def simulate_multibody_vehicle(vehicle, wheels, left, right, speed_kmh, duration
                            geometry=geometry, **switches)
     labels = [p.label for p in vehicle.stations]
     t, out, failure = mdl.run(lambda tt: np.array([np.interp(tt, T, W[:, i]) for i in range(W.shape[1])]),
-                              duration_s, sample_hz)
+                              duration_s, sample_hz, rates_of_t=lambda tt: rates_before(T, W, tt))
     sig = {"time_s": t}
     for c in ("bounce_m", "bounce_velocity_mps", "bounce_acceleration_mps2", "pitch_rad", "pitch_rate_radps",
               "pitch_acceleration_radps2", "roll_rad", "roll_rate_radps", "roll_acceleration_radps2"):
