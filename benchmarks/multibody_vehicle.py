@@ -10,6 +10,11 @@ vehicle error budget (:func:`trackride.apps.report.validate.vehicle_budget`) on
 ``rms-course-2in`` at 20 km/h from 100 m, its elevations scaled by ``amplitude`` (default
 1): a term of second order in the motion shrinks with the amplitude, a first-order one
 does not (docs/vehicle.md, "Error budget of the multibody vehicle").
+
+``python benchmarks/multibody_vehicle.py track VEHICLE [duration_s] [geometry]`` times the multibody vehicle with
+its track system (docs/track.md: the belt's and the lossy contact's Python loads), with its contact alone and with
+the track system folded away (``Vehicle.without_track_system``), on ``rms-course-2in`` at 20 km/h from 100 m with
+``rms-course-4in`` on the right (default 1 s, geometry "as-built").
 """
 
 import sys
@@ -60,8 +65,31 @@ def budget(vehicle, duration_s=5.0, amplitude=1.0):
     print(budget_text(rows))
 
 
+def track(vehicle, duration_s=1.0, geometry="as-built"):
+    from dataclasses import replace
+
+    v = tr.load_vehicle(vehicle)
+    variants = {"track system": v, "without track system": v.without_track_system()}
+    if v.belt is not None and v.track_system.contact is not None:  # the contact alone: the belt's loads' share
+        variants["contact alone"] = replace(v, track_system=replace(v.track_system, belt=None),
+                                            hull_mass_kg=v.riding_mass_kg, pitch_inertia_kgm2=v.riding_pitch_inertia_kgm2,
+                                            roll_inertia_kgm2=v.riding_roll_inertia_kgm2)
+    print(f"{vehicle} ({v.n_stations} stations), geometry {geometry}, {duration_s:g} s simulated, step 5e-4 s")
+    for name, veh in variants.items():
+        contact = "unilateral"
+        t0, c0 = time.perf_counter(), time.process_time()
+        r = tr.simulate(veh, "rms-course-2in", terrain_right="rms-course-4in", speed_kmh=20.0, duration_s=duration_s,
+                        start_m=100.0, model="multibody", geometry=geometry, contact=contact)
+        t1, c1 = time.perf_counter(), time.process_time()
+        print(f"  {name:22s} {(t1 - t0) / duration_s:6.2f} s wall, {(c1 - c0) / duration_s:6.2f} s CPU per simulated "
+              f"second (placement and statics included); RMS driver acc "
+              f"{np.sqrt(np.mean(r['driver_acceleration_mps2'] ** 2)):.4f} m/s^2")
+
+
 if __name__ == "__main__":
     if len(sys.argv) > 1 and sys.argv[1] == "budget":
         budget(sys.argv[2], *(float(a) for a in sys.argv[3:5]))
+    elif len(sys.argv) > 1 and sys.argv[1] == "track":
+        track(sys.argv[2], *(float(a) for a in sys.argv[3:4]), *sys.argv[4:5])
     else:
         main(float(sys.argv[1]) if len(sys.argv) > 1 else 2.0)

@@ -76,12 +76,36 @@ def test_the_multibody_vehicle_carries_the_lossy_contact():
                                    {"no contact damping": lumped(belt_vehicle("contact", {"damping_ns_per_m": 0.0}))})
 
 
+def test_the_multibody_vehicle_carries_the_belt():
+    """The belt's moments on the arms from the belt's kernel at the multibody wheels' places, its riding mass in the
+    hull, the damped tensioner: the static rest is the lumped statics' with the belt's static moment in each arm's
+    balance (the belt turns the arms by 1.8-4.1 deg there), and the run follows the lumped vehicle well inside what
+    the belt, the tensioner's damping and the contact's damping each change."""
+    v = belt_vehicle()
+    m = MultibodyVehicle(v, contact="unilateral", step_s=1e-3, geometry="as-built")
+    eq = v.equilibrium_for("mechanism", "as-built")
+    bare = v.without_track_system().equilibrium_for("mechanism", "as-built")
+    phi = np.array([e.phi_st_rad for e in eq.stations])
+    assert np.abs(phi - [e.phi_st_rad for e in bare.stations]).max() > math.radians(1.0)  # the belt's static moment
+    assert np.abs(m.static.phi_st_rad - phi).max() < 1e-9
+    assert abs(m.static.pitch_rad - eq.pitch_rad) < 1e-9
+    assert m.hull_mass_kg == pytest.approx(v.riding_mass_kg, rel=1e-15)
+    assert m.inertia_kgm2[:2] == pytest.approx((v.riding_roll_inertia_kgm2, v.riding_pitch_inertia_kgm2), rel=1e-15)
+    check_within_half_of_each_part(multibody(v), lumped(v), {
+        "no belt": lumped(belt_vehicle("contact")),
+        "no tensioner damping": lumped(belt_vehicle(tensioner={"damping_ns_per_m": 0.0})),
+        "no contact damping": lumped(belt_vehicle(contact={"damping_ns_per_m": 0.0})),
+    })
+
+
 def test_a_tabulated_contact_and_the_paper_track_are_refused():
     """Vehicle files refuse a tabulated contact (its statics are not built); one built in code is refused here."""
-    v = belt_vehicle("contact")
+    v = belt_vehicle()
     table = TabulatedContact((0.0, 0.01, 0.02), (0.0, 1.0e4, 2.5e4), 1.0e3)
     tabulated = replace(v, track_system=replace(v.track_system, contact=table))
     with pytest.raises(ParameterError, match="TabulatedContact"):
         MultibodyVehicle(tabulated, contact="unilateral", geometry="as-built")
     with pytest.raises(ParameterError, match="contact = 'bilateral'"):
-        MultibodyVehicle(belt_vehicle("contact"), contact="bilateral", geometry="as-built")
+        MultibodyVehicle(belt_vehicle(), contact="bilateral", geometry="as-built")
+    with pytest.raises(ParameterError, match="geometry = 'physical'"):
+        MultibodyVehicle(belt_vehicle(), contact="unilateral", geometry="physical")

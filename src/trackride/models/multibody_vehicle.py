@@ -89,7 +89,13 @@ The track as a system (docs/track.md): a vehicle's [vehicle.track.contact] puts 
 (contact = "unilateral", as the lumped models ask): a Python spring law that calls the lumped models' kernel
 :func:`~trackride.physics.laws.contact_force`, its damper on the compression's rate, the ground's (``run``'s
 ``rates_of_t``, from the same knots as the heights) less the wheel's; with ``load_levers`` "lumped" the lever
-torques and wheel forces carry it at the lumped models' wheel height and its rate. A tabulated contact is refused."""
+torques and wheel forces carry it at the lumped models' wheel height and its rate. A tabulated contact is refused.
+A belt (:meth:`MultibodyVehicle._add_belt_loads`) is the lumped models' belt kernel
+(:func:`~trackride.physics.belt.side_tension`, its blocks and station rows from the lumped exact model of the same
+vehicle) evaluated at the multibody wheels' places, its moments applied as torque pairs between each arm and the hull
+(Python load functions: about twice the run time of the contact alone on a 3 x 2 vehicle); the hull carries the
+belts' riding mass and inertias (``Vehicle.riding_mass_kg`` ...). With a belt the geometry is "notes" or "as-built"
+(the belt frame is the lumped geometries')."""
 
 from __future__ import annotations
 
@@ -111,6 +117,7 @@ from .multibody import (
     check_positive,
     exudyn_available,
     plane_to_hull,
+    rotation_angle_y,
     run_dynamic,
     sensor_samples,
     set_track_input,
@@ -259,10 +266,10 @@ class MultibodyVehicle:
             check_positive(**{f"vehicle.{key}": getattr(vehicle, key, None)})
         #: the track system's contact under every wheel (docs/track.md): the lumped models' LossyContact, or None
         self.contact_law = self._contact_law(vehicle, contact)
-        if getattr(vehicle, "belt", None) is not None:
-            raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: its belt ([vehicle.track], docs/track.md) "
-                                 "is in the lumped models only, not yet in the multibody vehicle; allowed: a "
-                                 "[vehicle.track] with a contact alone", key="vehicle.track", value="belt")
+        if getattr(vehicle, "belt", None) is not None and geometry == "physical":
+            raise ParameterError(f"vehicle {getattr(vehicle, 'name', '')!r}: geometry = 'physical' with a belt "
+                                 "([vehicle.track]): its frame sits on the static wheel centres of the lumped models' "
+                                 "geometries; allowed: geometry = 'notes' or 'as-built'", key="geometry", value=geometry)
         entries = list(getattr(vehicle, "stations", []) or [])
         if not entries:
             raise ParameterError("vehicle.stations: empty (allowed: one or more stations)")
@@ -277,9 +284,13 @@ class MultibodyVehicle:
         self.x_m = np.array([_number(e.x_m, f"vehicle.stations[{i}].x_m") for i, e in enumerate(entries)])
         self.y_m = np.array([_number(e.y_m, f"vehicle.stations[{i}].y_m") for i, e in enumerate(entries)])
         self.n = len(entries)
-        self.hull_mass_kg = float(vehicle.hull_mass_kg)
-        self.inertia_kgm2 = (float(vehicle.roll_inertia_kgm2), float(vehicle.pitch_inertia_kgm2),
-                             float(vehicle.roll_inertia_kgm2) + float(vehicle.pitch_inertia_kgm2))
+        # the hull with the belts' shares that ride with it (docs/track.md, "The belt's mass"), as the lumped models
+        # carry it: the file's hull without a belt
+        riding = [getattr(vehicle, k, getattr(vehicle, b)) for k, b in (
+            ("riding_mass_kg", "hull_mass_kg"), ("riding_roll_inertia_kgm2", "roll_inertia_kgm2"),
+            ("riding_pitch_inertia_kgm2", "pitch_inertia_kgm2"))]
+        self.hull_mass_kg = float(riding[0])
+        self.inertia_kgm2 = (float(riding[1]), float(riding[2]), float(riding[1]) + float(riding[2]))
         self.gravity_mps2 = float(vehicle.gravity_mps2)
         self.contact, self.stops = contact, stops
         self.step_s, self.link_mass = float(step_s), float(link_mass_kg)
@@ -301,6 +312,8 @@ class MultibodyVehicle:
         #: the relative residual of the static solve the rest comes from: Newton's tolerance, or the fallback's
         #: (multibody.STATIC_FALLBACK_RELATIVE_TOLERANCE) where Exudyn's Newton could not reach it
         self.static_relative_residual = 0.0
+        #: the belts as the lumped models carry them (hull vector with their blocks, station rows), or None
+        self.belt_model = self._belt_model(vehicle) if getattr(vehicle, "belt", None) is not None else None
         self.placements, self.static = self._place()
 
     @staticmethod
@@ -317,6 +330,16 @@ class MultibodyVehicle:
                                  "the linear lossy contact (stiffness_n_per_m, damping_ns_per_m)",
                                  key="vehicle.track.contact", value=type(law).__name__)
         return law
+
+    def _belt_model(self, vehicle):
+        """The lumped exact model of the vehicle (lever f1, gravity, the geometry's lumped counterpart): its hull
+        vector holds the belts' blocks (:mod:`trackride.physics.belt`'s layout) and its station rows the arms'
+        geometry that :func:`~trackride.physics.assembly.belt_place` reads; the belt's loads call the same
+        kernels with the multibody wheels' places (:meth:`_add_belt_loads`)."""
+        from .exact import ExactModel
+
+        return ExactModel(vehicle, contact="unilateral" if self.contact_law is not None else self.contact, lever="mechanism",
+                          gravity=True, geometry="as-built" if self.geometry == "as-built" else "notes")
 
     def _station_contact(self, contact):
         """What a station's track is built with for the solve's ``contact``: the lossy law in place of the
@@ -369,7 +392,82 @@ class MultibodyVehicle:
                    for s, p in zip(self.stations, placements)]
         if self.load_levers != "swung":
             self._add_lever_torques(mbs, hull, handles, contact)
+        if self.belt_model is not None:
+            self._add_belt_loads(mbs, hull, handles)
         return sc, mbs, hull, handles
+
+    def belt_state(self, R, r_h, w_h, arms):
+        """Every station's belt moment on its arm [N m] (positive towards bump) and each side's (tension [N], the
+        idler's travel [m], its rate [m/s], the belt's length [m]), at the hull's rotation ``R``, CG ``r_h`` [m] and
+        angular velocity ``w_h`` [rad/s] and the arms' ``(h, R_a, r_w, w_a, o)`` (handles, rotation, wheel centre [m],
+        angular velocity, in space; the pivot in the hull frame [m]). The belt's kernel :func:`~trackride.physics.belt.side_tension` (the lumped models' own) at the
+        multibody wheels' places in the belt frame: as built, their centres in the hull frame where the arms have
+        swung them; in the notes' geometry :func:`~trackride.physics.assembly.belt_place` at the arm's rotation
+        (x_i, risen by X_phi). A tensioner's damping reads the idler's rate, which the inextensible belt ties to the
+        wheels' (s' = -sum dL/dphi_i phi_i' / g): the arms' rates relative to the hull, as in the lumped models."""
+        from ..physics import assembly as asm
+        from ..physics import belt as bl
+
+        H, S = self.belt_model.H, self.belt_model.S
+        n = self.n
+        b = np.zeros((6, n))  # bx, bz, dbx, dbz, arm rates, moments
+        for i, (h, R_a, r_w, w_a, o) in enumerate(arms):
+            b[4, i] = float((w_a - w_h) @ R[:, 1])
+            if self.geometry == "as-built":
+                c = R.T @ (r_w - r_h)
+                d = c - o
+                b[0, i], b[1, i], b[2, i], b[3, i] = c[0], c[2] - S[i, asm.R_BZ], d[2], -d[0]
+            else:
+                phi = h.placement.phi_rad + float(rotation_angle_y(R.T @ R_a))
+                b[0, i], b[1, i], b[2, i], b[3, i] = asm.belt_place(S[i], phi - S[i, asm.R_PHIST], False)
+        scratch = np.zeros((6, bl.MAX_CIRCLES))
+        sides = []
+        for k in range(int(H[asm.H_NBELT])):
+            B = H[asm.N_HULL + k * bl.B_SIZE:asm.N_HULL + (k + 1) * bl.B_SIZE]
+            sides.append(bl.side_tension(B, b[0], b[1], b[2], b[3], b[4], *scratch, b[5]))
+        return b[5].copy(), sides
+
+    def _add_belt_loads(self, mbs, hull, handles):
+        """The belts' loads (docs/track.md, "On the arms"): on each arm its belt moment M_i about the pivot axis, the
+        opposite on the hull. The belt of tension T pushes wheel i with T (t_out - t_in) and the sprocket, idler and
+        rollers with theirs, a set of forces in balance (a closed loop of one tension), whose virtual work is -T dL:
+        with the sprocket, idler and rollers fixed in the hull and the wheels moving relative to it by their arms
+        alone, that is sum_i M_i dphi_i exactly, the work of these torque pairs (the pivots carry the rest of the
+        wheel forces into the hull, which the pulleys' reactions would balance). Python load functions; one belt
+        evaluation per configuration, shared by the loads of one residual."""
+        import exudyn as exu
+
+        pos, rot = exu.OutputVariableType.Position, exu.OutputVariableType.RotationMatrix
+        ang = exu.OutputVariableType.AngularVelocity
+        pivots = [np.asarray(h.placement.pivot_m, dtype=float) - hull.position_m for h in handles]  # built unrotated
+        cache = {"key": None}
+
+        def moments(mbs_, t):
+            key = (t, mbs_.systemData.GetODE2Coordinates().tobytes(), mbs_.systemData.GetODE2Coordinates_t().tobytes())
+            if cache["key"] != key:
+                R = np.asarray(mbs_.GetNodeOutput(hull.node, rot)).reshape(3, 3)
+                r_h = np.asarray(mbs_.GetNodeOutput(hull.node, pos))
+                w_h = np.asarray(mbs_.GetNodeOutput(hull.node, ang))
+                arms = [(h, np.asarray(mbs_.GetNodeOutput(h.arm_node, rot)).reshape(3, 3),
+                         np.asarray(mbs_.GetNodeOutput(h.arm_node, pos)), np.asarray(mbs_.GetNodeOutput(h.arm_node, ang)),
+                         o) for h, o in zip(handles, pivots)]
+                cache["key"], cache["R"], cache["m"] = key, R, self.belt_state(R, r_h, w_h, arms)[0]
+            return cache["R"], cache["m"]
+
+        def on_hull(mbs_, t, load):
+            R, m = moments(mbs_, t)
+            return list(-float(np.sum(m)) * R[:, 1])
+
+        keep = [on_hull]
+        mbs.CreateTorque(itemNumber=hull.body, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=on_hull, show=False)
+        for i, h in enumerate(handles):
+            def on_arm(mbs_, t, load, i=i):
+                R, m = moments(mbs_, t)
+                return list(float(m[i]) * R[:, 1])
+
+            mbs.CreateTorque(itemNumber=h.arm_body, loadVector=[0.0, 0.0, 0.0], loadVectorUserFunction=on_arm, show=False)
+            keep.append(on_arm)
+        handles[0].keep.extend(keep)
 
     def _add_lever_torques(self, mbs, hull, handles, contact):
         """Torques that move the track force and the wheel's weight from the wheel centre to the levers of
