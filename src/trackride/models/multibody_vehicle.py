@@ -586,6 +586,12 @@ class MultibodyVehicle:
             mbs.systemData.SetAECoordinates(start[1], configuration=exu.ConfigurationType.Initial)
         ss = solver_settings(max(duration_s, self.step_s), sample_hz, self.step_s, self.spectral_radius, self.newton_tolerance,
                              sparse=self.n > 2)
+        if self.contact_law is not None and self.contact_law.damping_ns_per_m > 0.0:
+            # a damped contact's force jumps by c s' where a wheel touches down (s = 0): in a step whose end falls in
+            # that jump Newton has no root (tests/data/belt-3x2 as built on rms-course-2in at 5e-4 s: the rear wheels'
+            # touch-down at 0.216 s), so Exudyn halves such a step and grows it back to step_s (the samples stay on
+            # the step grid: 4e-16 s off there)
+            ss.timeIntegration.adaptiveStep = True
         if self.static_relative_residual > STATIC_TIGHT_RELATIVE_RESIDUAL:  # once Newton needed its fallback here,
             # the vehicle's later solves ask it no more (each failed attempt at the tight one costs its 200 iterations)
             ss.staticSolver.newton.relativeTolerance = STATIC_FALLBACK_RELATIVE_TOLERANCE
