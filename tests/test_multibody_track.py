@@ -4,7 +4,7 @@ and the belt built on the multibody mechanism, held against the lumped exact mod
 Each dynamic check runs the multibody vehicle once (1 s of tests/data/belt-3x2.toml as built, on the 2-in course
 at 20 km/h with the 4-in course on the right) and asks that its difference from the lumped exact vehicle be well
 inside what each part of the track system changes in the lumped vehicle: a missing or wrong part would move the
-multibody run by about that much. The bounds are half those changes (the measured ratios are 0.12-0.38, the rest
+multibody run by about that much. The bounds are half those changes (the measured ratios are 0.01-0.34, the rest
 being finite rotations and the integrator's error; docs/track.md gives the figures)."""
 
 import math
@@ -67,11 +67,14 @@ def check_within_half_of_each_part(mb, reference, without):
 
 def test_the_multibody_vehicle_carries_the_lossy_contact():
     """The contact's damper in the multibody vehicle reads the ground's rate (the multibody run gets it from the
-    same knots as the lumped engines): without it, or with it wrong, the run would move by the damper's effect."""
+    same knots as the lumped engines): without the damper the run would move by its effect (nrms 0.054-0.067 off the
+    lumped run, against 0.005-0.012 measured), with the ground's rate dropped by more (0.077-0.097)."""
     v = belt_vehicle("contact")
     m = MultibodyVehicle(v, contact="unilateral", step_s=1e-3, geometry="as-built")
     eq = v.equilibrium_for("mechanism", "as-built")
     assert np.allclose(m.static.track_load_n, [e.track_load_n for e in eq.stations], rtol=1e-9, atol=0.0)
+    with pytest.raises(ParameterError, match="rates_of_t"):  # the damper needs the ground's rate: never dropped
+        m.run(lambda t: np.zeros(m.n), 0.01)
     check_within_half_of_each_part(multibody(v), lumped(v),
                                    {"no contact damping": lumped(belt_vehicle("contact", {"damping_ns_per_m": 0.0}))})
 

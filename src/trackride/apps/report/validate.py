@@ -109,7 +109,8 @@ def validate(out_dir, *, station="representative-mbt", cases=None):
     out.mkdir(parents=True, exist_ok=True)
     st = load_station(station)
     cases = list(cases or default_cases())
-    model_rows, pair_rows, budget_rows, as_built_rows = [], [], [], []
+    model_rows, pair_rows, budget_rows, as_built_rows, track_rows = [], [], [], [], []
+    track_statics = _track_system_statics(full) if full.track_system is not None else []
     shown_runs = {}
     t_start = time.perf_counter()
     for case in cases:
@@ -372,22 +373,27 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     the CG bounce, driver's-seat, pitch and roll accelerations. The budget
     (:func:`vehicle_budget`: bilateral track, no stops, so that every step is the
     kinematics and inertia it names) switches one simplification at a time, from the
-    paper's model to the physical multibody vehicle. Writes ``vehicle_validation.md`` and its
-    CSV/JSON and figures; returns the rows.
+    paper's model to the physical multibody vehicle. A vehicle with ``[vehicle.track]`` runs those
+    without it (:meth:`~trackride.params.vehicle.Vehicle.without_track_system`) and adds the track
+    system's check: its statics and the lumped exact vehicle against the multibody vehicle, both
+    with it, notes' and as-built geometry (``vehicle_track_system.csv``). Writes
+    ``vehicle_validation.md`` and its CSV/JSON and figures; returns the rows.
     """
     from ...params.vehicle import load_vehicle
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     v = load_vehicle(vehicle)
-    folded = ""
-    if v.track_system is not None:  # the multibody vehicle has no belt: the three-way check runs without it
+    folded, full = "", v
+    if v.track_system is not None:  # the paper's chain and the budget (bilateral track) cannot carry it
         v = v.without_track_system()
-        folded = (" Its `[vehicle.track]` (docs/track.md) is folded away for this check: the multibody vehicle has no "
-                  "belt and no lossy contact yet, so every model here runs the stations' track springs and the belts' "
-                  "riding mass in the hull.")
+        folded = (" Its `[vehicle.track]` (docs/track.md) is folded away for the sections up to the error budget (the "
+                  "paper's chain and the budget's bilateral track cannot carry a lossy contact): there every model "
+                  "runs the stations' track springs and the belts' riding mass in the hull; the section \"The track as "
+                  "a system\" checks the lumped exact vehicle with it against the multibody vehicle with it.")
     cases = list(cases or default_vehicle_cases())
-    model_rows, pair_rows, budget_rows, as_built_rows = [], [], [], []
+    model_rows, pair_rows, budget_rows, as_built_rows, track_rows = [], [], [], [], []
+    track_statics = _track_system_statics(full) if full.track_system is not None else []
     shown_runs = {}
     t_start = time.perf_counter()
     chain = list(_LUMPED_CHAIN) + [("multibody", "multibody", {}, None),
@@ -415,6 +421,8 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
                   "multibody, physical geometry"):
             pair_rows.append({"case": case.label, "pair": f"{a} vs multibody", **_vehicle_pairs(runs[a], ref)})
         as_built_rows += _as_built_pairs(v, case, kw, runs["exact, lever f1, gravity"])
+        if full.track_system is not None:
+            track_rows += _track_system_pairs(full, case, kw)
         budget_rows += vehicle_budget(v, case)
         shown = shown_runs[case.label] = {k: runs[k] for k in ("state-space (paper)", "exact, lever f1, gravity",
                                                                 "multibody")}
@@ -453,19 +461,15 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
               f"cg_height_m (geometry = 'as-built'; cg_height_m = {v.cg_height_m} m); RMS and peak differences in %, "
               "normalised RMS of the difference.", ""]
     if as_built_rows:
-        lines += ["| case | pair | CG rms / peak / nrms | driver rms / peak / nrms | pitch rms / peak / nrms |",
-                  "|---|---|---|---|---|"]
-        for r in as_built_rows:
-            if "error" in r:
-                lines.append(f"| {r['case']} | {r['pair']} | {r['error']} | | |")
-                continue
-            cells = [f"{r[f'{s}_rms_difference_pct']:+.2f} / {r[f'{s}_peak_difference_pct']:+.2f} / "
-                     f"{r[f'{s}_nrms_difference']:.2e}" for s in ("bounce", "driver", "pitch")]
-            lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
+        lines += _pair_table(as_built_rows)
     else:
         lines.append("Not run: the vehicle file gives no cg_height_m.")
     if any("error" not in r for r in as_built_rows):
         write_csv(out / "vehicle_as_built.csv", [r for r in as_built_rows if "error" not in r])
+    if full.track_system is not None:
+        lines += _track_system_text(full, track_statics, track_rows)
+        if any("error" not in r for r in track_rows):
+            write_csv(out / "vehicle_track_system.csv", [r for r in track_rows if "error" not in r])
     lines += ["", "## Error budget: one simplification at a time (bilateral track, no stops)", "",
               "Each row adds one item of physics, from the paper's model through the multibody vehicle (notes' "
               "geometry) to the multibody vehicle with the physical geometry; its change of RMS and peak acceleration "
@@ -475,13 +479,114 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
     lines += [f"![{p.stem}]({p.name})" for p in sorted(out.glob("vehicle_driver_*.png"))]
     atomic_write_text(out / "vehicle_validation.md", "\n".join(lines) + "\n")
     atomic_write_text(out / "vehicle_validation.json", json.dumps({"models": model_rows, "pairs": pair_rows,
-                                                                   "as_built": as_built_rows, "budget": budget_rows},
+                                                                   "as_built": as_built_rows, "budget": budget_rows,
+                                                                   "track_system": track_rows,
+                                                                   "track_system_statics": track_statics},
                                                                   indent=2) + "\n")
     _write_html(out, "\n".join(lines) + "\n", "trackride validation: the vehicle",
                 {"vehicle": f"{v.name} ({v.n_stations} stations)", "cases": [c.label for c in cases],
                  "command": "trackride validate --vehicle"}, shown_runs, "driver_acceleration_mps2",
                 "driver's seat acceleration [m/s²]")
-    return {"models": model_rows, "pairs": pair_rows, "as_built": as_built_rows, "budget": budget_rows}
+    return {"models": model_rows, "pairs": pair_rows, "as_built": as_built_rows, "budget": budget_rows,
+            "track_system": track_rows, "track_system_statics": track_statics}
+
+
+#: The geometries of the track system's check: (multibody geometry, the lumped counterpart).
+_TRACK_GEOMETRIES = (("notes", "notes"), ("as-built", "as-built"))
+
+
+def _track_geometries(v):
+    return [g for g in _TRACK_GEOMETRIES if g[1] == "notes" or v.cg_height_m is not None]
+
+
+def _track_system_statics(v):
+    """The multibody vehicle's static rest with the track system against the lumped statics with it, per geometry:
+    the largest differences of the arms' static angles [deg] and the track loads [N], beside what the belt's static
+    moment turns the arms by (the lumped statics without the track system) and the belt's static moments [N m]."""
+    import math
+
+    import numpy as np
+
+    from ...errors import TrackrideError
+    from ...models.multibody_vehicle import MultibodyVehicle
+    from ...physics import assembly as asm
+
+    rows = []
+    for geometry, lumped_geometry in _track_geometries(v):
+        try:
+            m = MultibodyVehicle(v, contact="unilateral", geometry=geometry)
+        except TrackrideError as exc:
+            rows.append({"geometry": geometry, "error": str(exc)})
+            continue
+        eq = v.equilibrium_for("mechanism", lumped_geometry)
+        bare = v.without_track_system().equilibrium_for("mechanism", lumped_geometry)
+        phi = np.array([e.phi_st_rad for e in eq.stations])
+        moments = m.belt_model.S[:, asm.R_BM0] if m.belt_model is not None else np.zeros(v.n_stations)
+        rows.append({"geometry": geometry,
+                     "max_arm_angle_difference_deg": float(np.degrees(np.abs(m.static.phi_st_rad - phi).max())),
+                     "max_track_load_difference_n": float(np.abs(m.static.track_load_n
+                                                                 - [e.track_load_n for e in eq.stations]).max()),
+                     "pitch_difference_deg": math.degrees(m.static.pitch_rad - eq.pitch_rad),
+                     "max_track_system_arm_turn_deg": float(np.degrees(np.abs(phi - [e.phi_st_rad for e in bare.stations]).max())),
+                     "belt_static_moment_min_nm": float(moments.min()) + 0.0, "belt_static_moment_max_nm": float(moments.max())})
+    return rows
+
+
+def _track_system_pairs(v, case, kw):
+    """The lumped exact vehicle (lever f1, gravity) with the track system against the multibody vehicle with it, in
+    the notes' geometry and as built (with the vehicle's cg_height_m): one row per geometry, an ``error`` row where a
+    model cannot be built or run."""
+    from ...errors import TrackrideError
+    from ...models import build_model
+
+    rows = []
+    for geometry, lumped_geometry in _track_geometries(v):
+        name = f"exact, lever f1, gravity ({lumped_geometry}) vs multibody ({geometry}), with the track system"
+        try:
+            built = build_model("exact", v, lever="mechanism", gravity=True, contact="unilateral",
+                                geometry=lumped_geometry)
+            lumped = simulate(v, case.terrain, model=built, **{k: x for k, x in kw.items() if k != "contact"})
+            reference = simulate(v, case.terrain, model="multibody", geometry=geometry, **kw)
+        except TrackrideError as exc:
+            rows.append({"case": case.label, "pair": name, "error": str(exc)})
+            continue
+        rows.append({"case": case.label, "pair": name, **_vehicle_pairs(lumped, reference)})
+    return rows
+
+
+def _track_system_text(v, statics, rows):
+    """The report's section on the track as a system (docs/track.md, "The three-way check")."""
+    lines = ["", "## The track as a system", "",
+             f"The vehicle with its `[vehicle.track]` ({'a belt and ' if v.belt is not None else ''}"
+             f"{'a lossy contact' if v.track_system.contact is not None else 'the stations’ track springs'}): the "
+             "lumped exact model (lever f1, gravity) against the multibody vehicle carrying the same contact law and "
+             "the belt's kernel at its own wheels' places (docs/track.md, \"The three-way check\").", "",
+             "Statics: the multibody rest against the lumped statics with the track system.", "",
+             "| geometry | max arm angle difference [deg] | max track load difference [N] | pitch difference [deg] | "
+             "arm turn by the track system [deg] | belt static moments [N m] |", "|---|---|---|---|---|---|"]
+    for r in statics:
+        if "error" in r:
+            lines.append(f"| {r['geometry']} | {r['error']} | | | | |")
+            continue
+        lines.append(f"| {r['geometry']} | {r['max_arm_angle_difference_deg']:.2e} | {r['max_track_load_difference_n']:.2e} | "
+                     f"{r['pitch_difference_deg']:.2e} | {r['max_track_system_arm_turn_deg']:.3f} | "
+                     f"{r['belt_static_moment_min_nm']:.0f} to {r['belt_static_moment_max_nm']:.0f} |")
+    lines += ["", "Runs (RMS and peak differences in %, normalised RMS of the difference):", ""]
+    return lines + _pair_table(rows)
+
+
+def _pair_table(rows):
+    """Pair rows (or their ``error``) as a Markdown table of the CG, driver and pitch differences."""
+    lines = ["| case | pair | CG rms / peak / nrms | driver rms / peak / nrms | pitch rms / peak / nrms |",
+             "|---|---|---|---|---|"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['case']} | {r['pair']} | {r['error']} | | |")
+            continue
+        cells = [f"{r[f'{s}_rms_difference_pct']:+.2f} / {r[f'{s}_peak_difference_pct']:+.2f} / "
+                 f"{r[f'{s}_nrms_difference']:.2e}" for s in ("bounce", "driver", "pitch")]
+        lines.append(f"| {r['case']} | {r['pair']} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _as_built_pairs(v, case, kw, notes_run):
