@@ -314,6 +314,23 @@ def test_exceptions_on_workers_become_error_rows_and_are_retried_on_resume(tmp_p
     assert pd.read_csv(tmp_path / "b" / "sweep.csv")["status"].tolist() == ["complete"] * 3
 
 
+def test_local_workers_start_without_dasks_malloc_trim_threshold(monkeypatch):
+    """Dask gives its workers MALLOC_TRIM_THRESHOLD_, which fixes glibc's mmap threshold: every signal of every
+    Result is then mapped and faulted in afresh (sweep.LOCAL_WORKER_CONFIG). The local cluster's workers start
+    without it."""
+    import dask
+
+    assert "MALLOC_TRIM_THRESHOLD_" in dask.config.get("distributed.nanny.pre-spawn-environ")  # Dask's default
+    monkeypatch.delenv("MALLOC_TRIM_THRESHOLD_", raising=False)  # a nanny of an earlier test may have set it here
+    client, cluster = sweep_module._connect(None, 1, 5.0, 60.0)
+    try:
+        seen = client.run(lambda: os.environ.get("MALLOC_TRIM_THRESHOLD_"))
+    finally:
+        client.close()
+        cluster.close()
+    assert list(seen.values()) == [None]
+
+
 def test_chunk_size_range(tmp_path):
     with pytest.raises(tr.ParameterError, match="chunk_size = 0: must be a whole number from 1 to 10000"):
         run_sweep(ISSUE12, tmp_path, chunk_size=0, progress=False)

@@ -119,6 +119,16 @@ MAX_SAMPLES = 2_000_000
 #: Most cases in one Dask task: a task's rows reach the journal when it ends, so this bounds
 #: what an interruption loses, while chunks spare the per-task overhead of ~15 ms runs.
 CHUNK_MAX = 100
+#: Dask settings of the local cluster's workers. Dask starts each worker with glibc's
+#: MALLOC_TRIM_THRESHOLD_=65536 (``distributed.nanny.pre-spawn-environ``, to hand freed memory
+#: back to the OS); setting it also fixes glibc's mmap threshold at 128 kB, so every signal of
+#: a Result (27 000 samples of float64, 216 kB) is a fresh mapping, page-faulted in and
+#: unmapped again. Measured on a station study's chunks of 100 samples (one 27 s run each):
+#: 135 000 minor faults and 0.6-0.9 s system time a chunk, 5.9-6.2 s CPU; with the
+#: variable unset 200-800 faults, 0.05 s, 4.1-4.5 s (docs/uq.md). Unset here, so glibc's
+#: own thresholds hold (a worker may keep the heap of its largest batch, ``RESULTS_HELD`` runs in
+#: :mod:`trackride.apps.uq.plant`); a variable set in the driver's environment still reaches the workers.
+LOCAL_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
 TABLES = ("sweep.csv", "sweep.parquet")
 JOURNAL = "rows.jsonl"
 
@@ -564,8 +574,11 @@ def _connect(scheduler, n_workers, connect_timeout_s, worker_timeout_s):
     from dask.distributed import Client, LocalCluster
 
     if scheduler is None:
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None)
+        import dask
+
+        with dask.config.set(LOCAL_WORKER_CONFIG):  # read when the nannies are made, here
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None)
         return Client(cluster), cluster
     _probe_scheduler(scheduler, connect_timeout_s)
     try:
