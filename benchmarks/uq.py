@@ -1,7 +1,7 @@
 """The measured runs of docs/uq.md: the goal study of issue 28 with a surrogate, and the cost of a sample.
 
     .venv/bin/python benchmarks/uq.py goal [--out out/bench-uq] [--samples 150] [--order 2] [--workers 2]
-    .venv/bin/python benchmarks/uq.py saltelli [--out out/bench-uq-saltelli] [--samples 64] [--pce out/bench-uq] [--prefix]
+    .venv/bin/python benchmarks/uq.py saltelli [--out out/bench-uq-saltelli] [--samples 64] [--pce out/bench-uq] [--prefix] [--chunk 16]
     .venv/bin/python benchmarks/uq.py station [--out out/bench-uq-station] [--samples 10000] [--workers 2]
 
 ``goal``: the preset MBT vehicle (representative-mbt-vehicle) with seven uncertain
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -65,7 +66,7 @@ def goal_study(samples, order, workers, method="pce", shock=True):
 def goal(args):
     study = goal_study(args.samples, args.order, args.workers)
     t0 = time.perf_counter()
-    summary = run_uq(study, args.out, n_workers=args.workers)
+    summary = run_uq(study, args.out, n_workers=args.workers, chunk_size=args.chunk)
     wall = time.perf_counter() - t0
     print(f"goal study: {summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed,"
           f" wall time {wall:.0f} s ({summary['resumed_samples']} samples resumed from the journal)")
@@ -95,7 +96,7 @@ def saltelli(args):
               f"samples, {summary['rows']} samples, {summary['runs']} real runs")
     else:
         t0 = time.perf_counter()
-        summary = run_uq(study, args.out, n_workers=args.workers)
+        summary = run_uq(study, args.out, n_workers=args.workers, chunk_size=args.chunk)
         wall = time.perf_counter() - t0
         print(f"Saltelli study: N = {args.samples} base samples, {summary['rows']} samples, {summary['runs']} real "
               f"runs, wall time {wall:.0f} s")
@@ -152,11 +153,14 @@ def station(args):
                                                  _band("charging_pressure_pa", st.charging_pressure_pa, 0.05)],
                                    "output": [{"kind": "absorbed-power", "course": "rms-course-2in",
                                                "speed_kmh": 40.0}]}, "station")
-    c0 = _cpu_s()
+    load_uq = [os.getloadavg()[0]]
+    c0, own0 = _cpu_s(), _cpu_s(own=True)
     t0 = time.perf_counter()
     summary = run_uq(study, args.out, n_workers=args.workers, figures=False, report=False)
     t_uq = time.perf_counter() - t0
-    c_uq = _cpu_s() - c0  # this process (scheduler, journal, analysis) and its reaped Dask workers
+    # this process (scheduler, journal, analysis) and its reaped Dask workers; this process alone
+    c_uq, own_uq = _cpu_s() - c0, _cpu_s(own=True) - own0
+    load_uq.append(os.getloadavg()[0])
     names = [f["name"] for f in study["factors"]]
     cases = []
     for row in design(study)["values"]:
@@ -167,6 +171,7 @@ def station(args):
     # of a 27 s run at 1 kHz would hold ~40 GB; a first attempt holding them all was killed by the OOM killer)
     from trackride.analysis.ride import absorbed_power
 
+    load_many = [os.getloadavg()[0]]
     c0 = _cpu_s()
     t0 = time.perf_counter()
     bad = 0
@@ -180,20 +185,25 @@ def station(args):
                     absorbed_power(r["bounce_acceleration_mps2"], study["options"]["sample_hz"])
     t_many = time.perf_counter() - t0
     c_many = _cpu_s() - c0
+    load_many.append(os.getloadavg()[0])
     print(f"station study: {summary['rows']} samples ({summary['resumed_samples']} resumed), uq {t_uq:.1f} s on "
           f"{args.workers} Dask workers; simulate_many of the same {len(cases)} cases in one process {t_many:.1f} s "
           f"({bad} failed); ratio uq / simulate_many = {t_uq / t_many:.2f}")
     print(f"CPU time (less sensitive than wall time to other load on a shared machine): uq {c_uq:.1f} s, "
-          f"simulate_many {c_many:.1f} s, ratio {c_uq / c_many:.2f}")
+          f"simulate_many {c_many:.1f} s, ratio {c_uq / c_many:.2f}; of uq's, this process {own_uq:.1f} s, the "
+          f"workers {c_uq - own_uq:.1f} s ({1e3 * (c_uq - own_uq) / len(cases):.1f} ms a sample against "
+          f"{1e3 * c_many / len(cases):.1f} ms a case in simulate_many)")
+    print(f"1-minute load average at the start and end: uq {load_uq[0]:.1f}, {load_uq[1]:.1f}; simulate_many "
+          f"{load_many[0]:.1f}, {load_many[1]:.1f} (on {os.cpu_count()} CPUs)")
 
 
-def _cpu_s():
-    """CPU seconds [s] of this process and of its children that have ended (the local Dask workers, once the
-    study's cluster has closed)."""
+def _cpu_s(own=False):
+    """CPU seconds [s] of this process and of its children that have ended (the local Dask workers and their
+    nannies, once the study's cluster has closed); ``own``: of this process only."""
     import resource
 
-    own, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + (0.0 if own else kids.ru_utime + kids.ru_stime)
 
 
 def main():
@@ -204,6 +214,8 @@ def main():
     ap.add_argument("--samples", type=int, default=None)
     ap.add_argument("--order", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--chunk", type=int, default=None, help="samples per Dask task (default the sweep's: about four "
+                    "tasks per worker, at most 100); a stopped study keeps every finished task's samples")
     ap.add_argument("--prefix", action="store_true", help="saltelli: analyse the largest complete power-of-two "
                     "prefix of the study's journal in --out (a long study stopped part way), without running")
     args = ap.parse_args()
