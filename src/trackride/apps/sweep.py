@@ -123,9 +123,10 @@ CHUNK_MAX = 100
 #: MALLOC_TRIM_THRESHOLD_=65536 (``distributed.nanny.pre-spawn-environ``, to hand freed memory
 #: back to the OS); setting it also fixes glibc's mmap threshold at 128 kB, so every signal of
 #: a Result (27 000 samples of float64, 216 kB) is a fresh mapping, page-faulted in and
-#: unmapped again. Measured on a station study's chunks of 100 samples (one 27 s run each):
-#: 135 000 minor faults and 0.6-0.9 s system time a chunk, 5.9-6.2 s CPU; with the
-#: variable unset 200-800 faults, 0.05 s, 4.1-4.5 s (docs/uq.md). Unset here, so glibc's
+#: unmapped again. Measured on a station study's chunks of 100 samples (one 27 s run each),
+#: each chunk after a worker's first: 135 000 minor faults, 0.6-0.9 s system time and 5.9-6.2 s
+#: CPU; with the variable unset 31 000 faults in the second chunk and 200-800 after, 0.01-0.09 s,
+#: 4.1-4.5 s (docs/uq.md). Unset here, so glibc's
 #: own thresholds hold (a worker may keep the heap of its largest batch, ``RESULTS_HELD`` runs in
 #: :mod:`trackride.apps.uq.plant`); a variable set in the driver's environment still reaches the workers.
 LOCAL_WORKER_CONFIG = {"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}
