@@ -447,3 +447,12 @@ def test_check_convergence_carries_each_outputs_numerical_change_into_the_result
     with pytest.warns(ConvergenceWarning, match="not converged"):
         again = run_uq(study, tmp_path / "a", n_workers=1, progress=False, figures=False, report=False)
     assert again["resumed_samples"] == 2 and "not converged" in again["outputs"][power]["numerical_note"]
+
+
+@pytest.mark.parametrize("chunk", [0, 2.5, True])
+def test_a_bad_chunk_size_is_refused_before_any_run(tmp_path, chunk):
+    from trackride.apps.uq.runner import run_uq
+
+    with pytest.raises(ParameterError, match=f"chunk_size = {chunk!r}") as info:
+        run_uq(uq_study_from_mapping(_station_study()), tmp_path / "out", chunk_size=chunk, progress=False)
+    assert "\n" not in str(info.value) and not (tmp_path / "out").exists()

@@ -633,9 +633,7 @@ def run_sweep(config_or_cases, out_dir, *, scheduler=None, n_workers=2, chunk_si
     a malformed config, or when no case is valid.
     """
     n_workers = _check_workers(n_workers)
-    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral)
-                                   or not 1 <= chunk_size <= 10_000):
-        raise ParameterError(f"chunk_size = {chunk_size!r}: must be a whole number from 1 to 10000 (cases per task)")
+    _check_chunk_size(chunk_size)
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
         raise ParameterError(f"scheduler = {scheduler!r}: must be an address such as 'tcp://host:8786'")
     connect_timeout_s = _positive("connect_timeout_s", connect_timeout_s, "s")
@@ -683,6 +681,13 @@ def _retry(row: dict, time_limit_s) -> bool:
         met = row.get("time_limit_s")
         return time_limit_s is None or not _is_real(met) or time_limit_s > met
     return False
+
+
+def _check_chunk_size(chunk_size):
+    """Refuse a ``chunk_size`` (cases per Dask task) that is not None or a whole number from 1 to 10000."""
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral)
+                                   or not 1 <= chunk_size <= 10_000):
+        raise ParameterError(f"chunk_size = {chunk_size!r}: must be a whole number from 1 to 10000 (cases per task)")
 
 
 def _chunks(todo: list, chunk_size, n_workers: int) -> list[list]:

@@ -59,8 +59,8 @@ def run_uq(study, out_dir, *, evaluate=None, scheduler=None, n_workers=None, chu
     running ``dask.distributed`` scheduler's address, else a local cluster of ``n_workers``
     (default the study's ``workers``). Returns the summary (also ``results/summary.json``).
     """
-    from ..sweep import CONNECT_TIMEOUT_S, WORKER_TIMEOUT_S, _check_workers, _read_journal, _retry, _run_cases, \
-        _warm_compiled
+    from ..sweep import CONNECT_TIMEOUT_S, WORKER_TIMEOUT_S, _check_chunk_size, _check_workers, _read_journal, _retry, \
+        _run_cases, _warm_compiled
     from ...io import check_output_dir
     from .methods import design
     from .plant import evaluate_samples
@@ -69,6 +69,7 @@ def run_uq(study, out_dir, *, evaluate=None, scheduler=None, n_workers=None, chu
     if isinstance(study, (str, Path)):
         study = load_uq_study(study)
     n_workers = _check_workers(study["workers"] if n_workers is None else n_workers)
+    _check_chunk_size(chunk_size)
     if scheduler is not None and (not isinstance(scheduler, str) or not scheduler.strip()):
         raise ParameterError(f"scheduler = {scheduler!r}: must be an address such as 'tcp://host:8786'")
     out = check_output_dir(out_dir)
