@@ -229,7 +229,7 @@ def test_explorer_slider_error_and_save(tmp_path):
         # a vehicle: the driver's seat, one arm and one track-force line per station, each drawn
         vehicle = "representative-mbt-vehicle"
         after(selects.filter(has=page.locator(f"option[value='{vehicle}']")).select_option, vehicle)
-        result = _run(vehicle, 23.0, **options)
+        result = _run(vehicle, 23.0, geometry="as-built", **options)  # a vehicle with cg_height_m rides as built
         assert math.isclose(float(rms.inner_text()), _driver_rms(result), rel_tol=1e-4)
         views, pixels = explorer_views(page)
         assert views["time"] != views23["time"]

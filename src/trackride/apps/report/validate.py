@@ -109,8 +109,7 @@ def validate(out_dir, *, station="representative-mbt", cases=None):
     out.mkdir(parents=True, exist_ok=True)
     st = load_station(station)
     cases = list(cases or default_cases())
-    model_rows, pair_rows, budget_rows, as_built_rows, track_rows = [], [], [], [], []
-    track_statics = _track_system_statics(full) if full.track_system is not None else []
+    model_rows, pair_rows, budget_rows, as_built_rows = [], [], [], []
     shown_runs = {}
     t_start = time.perf_counter()
     for case in cases:
