@@ -189,6 +189,21 @@ def _path(belt, amp, phase):
     return at
 
 
+def _off_the_belt(exc):
+    """Discard a drawn path on which the loop stops being one (the reference's "not one turn"); re-raise others."""
+    if "not one turn" not in str(exc):
+        raise exc
+    assume(False)
+
+
+def _solved(belt, tensioner, c, v=None):
+    """The reference's tensioner solve at wheel centres ``c`` (rates ``v``), or the draw discarded off the belt."""
+    try:
+        return br.tensioner_solve_ref(belt, tensioner, c, v) if v is not None else br.tensioner_solve_ref(belt, tensioner, c)
+    except ValueError as exc:
+        _off_the_belt(exc)
+
+
 def _work_and_dV(belt, tensioner, at):
     """The belt's work on the wheels over tau in [0, 1] (Gauss-Legendre, 40 nodes), the change of V, and the
     tensioner damper's dissipation int c s'^2 dtau. A drawn path on which the loop stops being one (a roller or the
@@ -196,9 +211,7 @@ def _work_and_dV(belt, tensioner, at):
     try:
         return _work_and_dV_on(belt, tensioner, at)
     except ValueError as exc:
-        if "not one turn" not in str(exc):
-            raise
-        assume(False)
+        _off_the_belt(exc)
 
 
 def _work_and_dV_on(belt, tensioner, at):
@@ -233,12 +246,7 @@ def test_energy_inextensible_tensioners(belt, amps, phases, force, k):
     at = _scaled(belt, amps, phases)
     for tensioner in (br.TensionerRef("constant", F=force), br.TensionerRef("spring", F0=force, k=k)):
         work, dV, _ = _work_and_dV(belt, tensioner, at)
-        try:
-            scale = force * max(abs(br.tensioner_solve_ref(belt, tensioner, at(t)[0]).s) for t in (0.25, 0.5, 0.75, 1.0))
-        except ValueError as exc:  # the path left the belts (_work_and_dV)
-            if "not one turn" not in str(exc):
-                raise
-            assume(False)
+        scale = force * max(abs(_solved(belt, tensioner, at(t)[0]).s) for t in (0.25, 0.5, 0.75, 1.0))
         assert work == pytest.approx(-dV, abs=1e-9 * scale + 1e-9), (tensioner.kind, work, dV)
 
 
@@ -292,7 +300,6 @@ def test_idler_rate_is_the_derivative_of_its_travel(belt, amps, phases):
     h = 1e-5
     for t in (0.3, 0.7):
         c, v = at(t)
-        s_dot = br.tensioner_solve_ref(belt, tensioner, c, v).s_dot
-        ds = (br.tensioner_solve_ref(belt, tensioner, at(t + h)[0]).s
-              - br.tensioner_solve_ref(belt, tensioner, at(t - h)[0]).s) / (2 * h)
+        s_dot = _solved(belt, tensioner, c, v).s_dot  # a path off the belt is discarded, as in _work_and_dV
+        ds = (_solved(belt, tensioner, at(t + h)[0]).s - _solved(belt, tensioner, at(t - h)[0]).s) / (2 * h)
         assert s_dot == pytest.approx(ds, rel=1e-6, abs=1e-8)
