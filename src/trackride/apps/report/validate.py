@@ -490,12 +490,20 @@ def validate_vehicle(out_dir, *, vehicle="representative-mbt-vehicle", cases=Non
             "track_system": track_rows, "track_system_statics": track_statics}
 
 
-#: The geometries of the track system's check: (multibody geometry, the lumped counterpart).
-_TRACK_GEOMETRIES = (("notes", "notes"), ("as-built", "as-built"))
+def _lumped_and_multibody(v, case, kw, geometry):
+    """(the lumped exact vehicle's run (lever f1, gravity), the multibody vehicle's) of ``case`` in ``geometry``,
+    both in the same geometry, unilateral track (``kw``: the case's run keywords)."""
+    from ...models import build_model
+
+    built = build_model("exact", v, lever="mechanism", gravity=True, contact="unilateral", geometry=geometry)
+    lumped = simulate(v, case.terrain, model=built, **{k: x for k, x in kw.items() if k != "contact"})
+    return lumped, simulate(v, case.terrain, model="multibody", geometry=geometry, **kw)
 
 
 def _track_geometries(v):
-    return [g for g in _TRACK_GEOMETRIES if g[1] == "notes" or v.cg_height_m is not None]
+    """The geometries of the track system's check, each for the lumped and the multibody vehicle: the notes', and
+    as built where the vehicle gives cg_height_m."""
+    return ["notes"] + (["as-built"] if v.cg_height_m is not None else [])
 
 
 def _track_system_statics(v):
@@ -511,14 +519,14 @@ def _track_system_statics(v):
     from ...physics import assembly as asm
 
     rows = []
-    for geometry, lumped_geometry in _track_geometries(v):
+    for geometry in _track_geometries(v):
         try:
             m = MultibodyVehicle(v, contact="unilateral", geometry=geometry)
         except TrackrideError as exc:
             rows.append({"geometry": geometry, "error": str(exc)})
             continue
-        eq = v.equilibrium_for("mechanism", lumped_geometry)
-        bare = v.without_track_system().equilibrium_for("mechanism", lumped_geometry)
+        eq = v.equilibrium_for("mechanism", geometry)
+        bare = v.without_track_system().equilibrium_for("mechanism", geometry)
         phi = np.array([e.phi_st_rad for e in eq.stations])
         moments = m.belt_model.S[:, asm.R_BM0] if m.belt_model is not None else np.zeros(v.n_stations)
         rows.append({"geometry": geometry,
@@ -536,16 +544,12 @@ def _track_system_pairs(v, case, kw):
     the notes' geometry and as built (with the vehicle's cg_height_m): one row per geometry, an ``error`` row where a
     model cannot be built or run."""
     from ...errors import TrackrideError
-    from ...models import build_model
 
     rows = []
-    for geometry, lumped_geometry in _track_geometries(v):
-        name = f"exact, lever f1, gravity ({lumped_geometry}) vs multibody ({geometry}), with the track system"
+    for geometry in _track_geometries(v):
+        name = f"exact, lever f1, gravity ({geometry}) vs multibody ({geometry}), with the track system"
         try:
-            built = build_model("exact", v, lever="mechanism", gravity=True, contact="unilateral",
-                                geometry=lumped_geometry)
-            lumped = simulate(v, case.terrain, model=built, **{k: x for k, x in kw.items() if k != "contact"})
-            reference = simulate(v, case.terrain, model="multibody", geometry=geometry, **kw)
+            lumped, reference = _lumped_and_multibody(v, case, kw, geometry)
         except TrackrideError as exc:
             rows.append({"case": case.label, "pair": name, "error": str(exc)})
             continue
@@ -593,14 +597,11 @@ def _as_built_pairs(v, case, kw, notes_run):
     vehicle as built (its physical mechanism at the vehicle's cg_height_m), unilateral track, stops: one row per
     pair; none where the vehicle gives no cg_height_m, an ``error`` row where a model cannot be built or run."""
     from ...errors import TrackrideError
-    from ...models import build_model
 
     if v.cg_height_m is None:
         return []
     try:
-        built = build_model("exact", v, lever="mechanism", gravity=True, contact="unilateral", geometry="as-built")
-        lumped = simulate(v, case.terrain, model=built, **{k: x for k, x in kw.items() if k != "contact"})
-        reference = simulate(v, case.terrain, model="multibody", geometry="as-built", **kw)
+        lumped, reference = _lumped_and_multibody(v, case, kw, "as-built")
     except TrackrideError as exc:
         return [{"case": case.label, "pair": "as-built", "error": str(exc)}]
     return [{"case": case.label, "pair": f"{name} vs multibody as built", **_vehicle_pairs(run, reference)}
