@@ -12,7 +12,7 @@ pytest.importorskip("exudyn")
 
 
 def test_validate_short_case(tmp_path):
-    case = Case("bump", half_sine_bump(0.08, 1.0, at_m=3.0, length_m=40.0), 20.0, 2.0, budget=True)
+    case = Case("bump", half_sine_bump(0.08, 1.0, at_m=3.0, length_m=40.0), 20.0, 1.25, budget=True)
     res = validate(tmp_path, cases=[case])
     assert (tmp_path / "validation.md").exists() and (tmp_path / "budget.csv").exists()
     assert list(tmp_path.glob("spectrum_bump.png"))
