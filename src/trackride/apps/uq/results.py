@@ -17,7 +17,7 @@ import numpy as np
 
 from . import methods
 
-__all__ = ["analyse", "write_results"]
+__all__ = ["analyse", "write_results", "summary_lines"]
 
 
 def _output_values(rows, name):
@@ -275,6 +275,29 @@ def _fmt(s):
         bounds += [f"<= {s['at_most']:.4g}"] if "at_most" in s else []
         return "censored" + (f" ({', '.join(bounds)})" if bounds else "")
     return f"{num(s['value'])} [{num(s['low'])}, {num(s['high'])}]"
+
+
+def summary_lines(summary) -> list:
+    """The command line's account of a study's summary: counts, each output's mean and 5-95 % with their intervals
+    (a censored one as its bounds, :func:`_fmt`), the surrogate's held-out error, the indices or Morris's mu*."""
+    lines = [f"{summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed"
+             + (f" in {summary['wall_time_s']:.1f} s" if summary.get("wall_time_s") is not None else "")]
+    for name, res in summary["outputs"].items():
+        s = res.get("statistics", {})
+        cens = f" ({res['censored_samples']} censored)" if res.get("censored_samples") else ""
+        lines.append(f"{name} [{res['unit']}]: mean {_fmt(s.get('mean'))}, 5 % {_fmt(s.get('q05'))}, 95 % "
+                     f"{_fmt(s.get('q95'))}{cens}")
+        if "holdout" in res:
+            h = res["holdout"]
+            lines.append(f"  surrogate on {h['n']} held-out real runs: RMSE {h['rmse']:.4g} {res['unit']}, Q2 = "
+                         f"{h['q2']:.4f}")
+        for f, v in res.get("indices", {}).items():
+            lines.append(f"  {f}: S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}], ST {v['ST']:.3f} "
+                         f"[{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
+        for f, v in res.get("morris", {}).items():
+            lines.append(f"  {f}: mu* {v['mu_star']:.4g} [{v['mu_star_low']:.4g}, {v['mu_star_high']:.4g}] "
+                         f"{res['unit']}, sigma {v['sigma']:.4g}")
+    return lines
 
 
 def _report_text(study, summary):
