@@ -4,6 +4,7 @@ seeds, a separate dask scheduler, and the one-line errors of a bad study."""
 import json
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -456,3 +457,32 @@ def test_a_bad_chunk_size_is_refused_before_any_run(tmp_path, chunk):
     with pytest.raises(ParameterError, match=f"chunk_size = {chunk!r}") as info:
         run_uq(uq_study_from_mapping(_station_study()), tmp_path / "out", chunk_size=chunk, progress=False)
     assert "\n" not in str(info.value) and not (tmp_path / "out").exists()
+
+
+def test_trackride_uq_from_another_folder_finds_the_files_beside_its_study_and_prints_a_censored_speed(
+        tmp_path, monkeypatch):
+    """The command as a user meets it: the study names a course beside it and is run from another folder; a
+    speed the grid does not reach is printed as its bound (the command failed formatting its null mean)."""
+    from click.testing import CliRunner
+
+    from trackride.apps.cli import main
+    from trackride.terrain.profile import sinusoid
+
+    (tmp_path / "inputs" / "sub").mkdir(parents=True)
+    prof = sinusoid(0.005, 10.0, 150.0, spacing_m=0.05)
+    (tmp_path / "inputs" / "sub" / "gentle.csv").write_text(
+        "distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in zip(prof.distance_m, prof.elevation_m)))
+    lines = ["[uq]", 'station = "representative-mbt"', "samples = 2", "seed = 1", "bootstrap = 50",
+             "[uq.options]", 'model = "state-space"', 'contact = "bilateral"', "sample_hz = 500.0",
+             "[[uq.parameter]]", 'key = "damping_ns_per_m"', 'distribution = "uniform"', "low = 2.2e5", "high = 2.8e5",
+             "[[uq.output]]", 'kind = "absorbed-power"', 'course = "sub/gentle.csv"', "speed_kmh = 10.0",
+             "[[uq.output]]", 'kind = "ride-speed-6w"', 'course = "sub/gentle.csv"', "speeds_kmh = [5.0, 10.0]"]
+    (tmp_path / "inputs" / "study.toml").write_text("\n".join(lines) + "\n")
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    r = CliRunner().invoke(main, ["uq", "../inputs/study.toml", "--out", "out", "--workers", "1"])
+    assert r.exit_code == 0, r.output + repr(r.exception)
+    assert "ride-speed-6w:gentle [km/h]: mean censored (>= 10)" in r.output and "(2 censored)" in r.output
+    assert re.search(r"absorbed-power:gentle \[W\]: mean [0-9.e-]+ \[", r.output)
+    rows = pd.read_csv(tmp_path / "cwd" / "out" / "results" / "samples.csv")
+    assert (rows["status"] == "complete").all() and len(rows) == 2

@@ -502,16 +502,10 @@ def uq(study, out_dir, workers, scheduler):
         summary = run_uq(study, out_dir, scheduler=scheduler, n_workers=workers)
     except TrackrideError as exc:
         _fail(exc)
-    click.echo(f"{summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed "
-               f"in {summary['wall_time_s']:.1f} s")
-    for name, res in summary["outputs"].items():
-        s = res.get("statistics", {})
-        if "q05" in s:
-            click.echo(f"{name} [{res['unit']}]: mean {s['mean']['value']:.4g}, 5-95 % {s['q05']['value']:.4g} to "
-                       f"{s['q95']['value']:.4g}")
-        for f, v in res.get("indices", {}).items():
-            click.echo(f"  {f}: S1 {v['S1']:.3f} [{v['S1_low']:.3f}, {v['S1_high']:.3f}], ST {v['ST']:.3f} "
-                       f"[{v['ST_low']:.3f}, {v['ST_high']:.3f}]")
+    from .uq.results import summary_lines
+
+    for line in summary_lines(summary):
+        click.echo(line)
     click.echo(f"wrote {Path(out_dir) / 'results'}")
 
 
