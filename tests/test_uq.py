@@ -236,6 +236,8 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
      "only for method 'monte-carlo'"),
     ({"colour": 1}, "unknown key"),
     ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]}, "no such file"),
+    ({"terrain": [{"kind": "offset", "course": "halfround-8in", "max_offset_m": 500.0}]},
+     r"\[\[uq.terrain\]\] 1: max_offset_m = 500.0: must be below the [0-9.]+ m traverse of halfround-8in"),
 ])
 def test_bad_studies_get_one_line_errors(change, match):
     with pytest.raises((ParameterError, TerrainError), match=match) as info:

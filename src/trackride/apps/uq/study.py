@@ -302,6 +302,18 @@ def uq_study_from_mapping(table: dict, where: str = "uq", base_dir=None) -> dict
         if short is not None:
             raise _err(where, "lead_in_m", short["lead_in_m"], f"the vehicle's wheels span {max(xs) - min(xs):g} m: "
                        "the lead-in must hold them all, so the run starts at rest on level ground")
+    offsets = [(i, f) for i, f in enumerate(terrain, start=1) if f["kind"] == "offset"]
+    if offsets:  # each sample rides the course's traverse less the offset range (plant._terrains): some must be left
+        from ...analysis.ride_limit import _traverse
+        from ...terrain.profile import load_terrain
+        from ..optimize.study import build_plant
+
+        plant = build_plant(tables)
+        for i, f in offsets:
+            dist = _traverse(plant, load_terrain(f["course"]), None, None)[1]
+            if not f["max_offset_m"] < dist:
+                raise _err(f"[[uq.terrain]] {i}", "max_offset_m", f["max_offset_m"], f"must be below the {dist:.6g} m "
+                           f"traverse of {f['course']}: each sample rides the traverse less the offset range")
     factors = params + terrain
     if not factors:
         raise ParameterError(f"{where}: no [[uq.parameter]] or [[uq.terrain]]; give at least one uncertain factor")
