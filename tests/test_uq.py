@@ -488,3 +488,27 @@ def test_trackride_uq_from_another_folder_finds_the_files_beside_its_study_and_p
     assert re.search(r"absorbed-power:gentle \[W\]: mean [0-9.e-]+ \[", r.output)
     rows = pd.read_csv(tmp_path / "cwd" / "out" / "results" / "samples.csv")
     assert (rows["status"] == "complete").all() and len(rows) == 2
+
+
+def test_a_study_is_the_same_study_from_any_folder_so_a_resume_from_elsewhere_keeps_its_samples(tmp_path, monkeypatch):
+    """Sample ids hash the study: named by another path from another folder, the same file must give the same
+    study (its course paths absolute), or a resume from there would run every finished sample again."""
+    from trackride.apps.uq import load_uq_study
+    from trackride.apps.uq.runner import study_digest
+
+    (tmp_path / "inputs" / "sub").mkdir(parents=True)
+    (tmp_path / "other").mkdir()
+    course = tmp_path / "inputs" / "sub" / "course.csv"
+    course.write_text("distance_m,elevation_m\n" + "".join(f"{0.5 * i:.1f},{0.01 * math.sin(i / 5):.6f}\n"
+                                                            for i in range(400)))
+    path = tmp_path / "inputs" / "uq.toml"
+    path.write_text('[uq]\nstation = "representative-mbt"\nsamples = 4\n'
+                    '[[uq.terrain]]\nkind = "offset"\ncourse = "sub/course.csv"\nmax_offset_m = 10.0\n'
+                    '[[uq.output]]\nkind = "absorbed-power"\ncourse = "sub/course.csv"\nspeed_kmh = 20.0\n')
+    monkeypatch.chdir(tmp_path / "inputs")
+    here = load_uq_study("uq.toml")
+    monkeypatch.chdir(tmp_path / "other")
+    there = load_uq_study("../inputs/uq.toml")
+    assert study_digest(here) == study_digest(there)
+    assert [f["name"] for f in there["factors"]] == ["offset:sub/course.csv"]
+    assert there["outputs"][0]["course"] == str(course) and there["factors"][0]["course"] == str(course)

@@ -55,9 +55,13 @@ def _err(where, key, value, allowed):
 
 
 def load_uq_study(path) -> dict:
-    """The study of a TOML file with one ``[uq]`` table (docs/uq.md), checked; paths relative to the file."""
+    """The study of a TOML file with one ``[uq]`` table (docs/uq.md), checked; paths relative to the file.
+
+    The paths are made absolute, so the study (and the sample ids hashed from it, the journal's
+    keys) is the same from whatever folder, by whatever path, the file is named: a study resumed
+    from another folder keeps its finished samples."""
     table, p = read_toml_table(path, "uq", "uq study")
-    return uq_study_from_mapping(table, str(p), p.parent)
+    return uq_study_from_mapping(table, str(p), p.resolve().parent)
 
 
 def make_factor(name, distribution, where="factor", **spec) -> dict:
@@ -214,7 +218,8 @@ def _terrain(i, entry, base_dir, plant_kind):
     if not (is_finite_number(mx) and mx > 0):
         raise _err(where, "max_offset_m", mx, "required, > 0 [m]: the start offset is uniform from 0 to it")
     course = _course(where, entry.get("course"), base_dir, ())
-    return {**make_factor(f"offset:{course}", "uniform", where, low=0.0, high=float(mx)), "kind": "offset",
+    # named by the course as the file writes it (a column x.offset:<course> the same from any folder)
+    return {**make_factor(f"offset:{entry['course']}", "uniform", where, low=0.0, high=float(mx)), "kind": "offset",
             "course": course, "max_offset_m": float(mx)}
 
 
