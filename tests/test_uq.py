@@ -512,3 +512,37 @@ def test_a_study_is_the_same_study_from_any_folder_so_a_resume_from_elsewhere_ke
     assert study_digest(here) == study_digest(there)
     assert [f["name"] for f in there["factors"]] == ["offset:sub/course.csv"]
     assert there["outputs"][0]["course"] == str(course) and there["factors"][0]["course"] == str(course)
+
+
+def test_each_distribution_truncation_and_the_gaussian_copula_give_the_asked_marginals_and_correlation():
+    """Monte Carlo values of each distribution against its moments computed here from scipy.stats (the lognormal's
+    mean and sd are of the value itself), a truncated normal inside its bounds, and the copula's correlation of
+    the normal scores 0.6 between two parameters while the marginals stay as asked."""
+    n = 4000
+    params = [{"key": "damping_ns_per_m", "distribution": "normal", "mean": 2.5e5, "sd": 3e4, "truncate": [2.2e5, 3.1e5]},
+              {"key": "charging_pressure_pa", "distribution": "lognormal", "mean": 11.4e6, "sd": 1.5e6},
+              {"key": "track_stiffness_n_per_m", "distribution": "triangular", "low": 1.4e6, "mode": 1.8e6, "high": 2.0e6},
+              {"key": "sprung_mass_kg", "distribution": "uniform", "low": 3500.0, "high": 3900.0}]
+    study = uq_study_from_mapping({"station": "representative-mbt", "samples": n, "seed": 7, "parameter": params,
+                                   "correlation": {"parameters": ["damping_ns_per_m", "charging_pressure_pa"],
+                                                   "matrix": [[1.0, 0.6], [0.6, 1.0]]},
+                                   "output": [{"kind": "absorbed-power", "course": "rms-course-1in", "speed_kmh": 20.0}]})
+    from scipy import stats
+
+    from trackride.apps.uq.methods import design
+
+    x = design(study)["values"]
+    s2 = math.log1p((1.5e6 / 11.4e6) ** 2)
+    expected = [stats.truncnorm(-1.0, 2.0, loc=2.5e5, scale=3e4),
+                stats.lognorm(math.sqrt(s2), scale=11.4e6 * math.exp(-0.5 * s2)),
+                stats.triang(2.0 / 3.0, loc=1.4e6, scale=0.6e6), stats.uniform(3500.0, 400.0)]
+    assert expected[1].mean() == pytest.approx(11.4e6) and expected[1].std() == pytest.approx(1.5e6)
+    for j, dist in enumerate(expected):
+        lo, hi = dist.support()
+        assert np.all((x[:, j] >= lo) & (x[:, j] <= hi)), params[j]["key"]
+        # the Latin hypercube's points fill each marginal's quantiles: a Kolmogorov-Smirnov test cannot tell them
+        assert stats.kstest(x[:, j], dist.cdf).statistic < 1.5 / math.sqrt(n), params[j]["key"]
+    scores = np.column_stack([stats.norm.ppf(d.cdf(x[:, j])) for j, d in enumerate(expected)])
+    r = np.corrcoef(scores.T)
+    assert r[0, 1] == pytest.approx(0.6, abs=0.03)
+    assert np.all(np.abs(r[np.triu_indices(4, 1)][1:]) < 0.05)  # every other pair independent
