@@ -546,3 +546,38 @@ def test_each_distribution_truncation_and_the_gaussian_copula_give_the_asked_mar
     r = np.corrcoef(scores.T)
     assert r[0, 1] == pytest.approx(0.6, abs=0.03)
     assert np.all(np.abs(r[np.triu_indices(4, 1)][1:]) < 0.05)  # every other pair independent
+
+
+def test_the_shared_grid_refined_in_batched_rounds_finds_the_speeds_ride_limit_finds():
+    """Each sample's 6 W and 2.5 g speeds from the study's shared grid, refined in batched rounds, against
+    trackride.ride_limit's own search of the same plant on the same course: the same status, and a crossed
+    speed within both searches' tolerance (each within tol_kmh of the crossing)."""
+    from trackride.analysis.ride_limit import ride_limit
+    from trackride.apps.uq.plant import evaluate_samples, sample_plant
+
+    options = {"model": "state-space", "contact": "bilateral", "sample_hz": 500.0}
+    grids = {"rms-course-2in": [5.0, 10.0, 20.0, 40.0], "halfround-8in": [10.0, 20.0, 40.0]}
+    study = uq_study_from_mapping({
+        "station": "representative-mbt", "samples": 2, "options": options,
+        "parameter": [{"key": "damping_ns_per_m", "distribution": "uniform", "low": 1.5e5, "high": 3.5e5}],
+        "output": [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": grids["rms-course-2in"],
+                    "tol_kmh": 0.05},
+                   {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": grids["halfround-8in"],
+                    "tol_kmh": 0.05}]})
+    samples = [{"case_id": str(i), "index": i, "values": {"damping_ns_per_m": v}} for i, v in enumerate((1.6e5, 3.4e5))]
+    rows = evaluate_samples(study, samples)
+    six, shock = (o["name"] for o in study["outputs"])
+    statuses = []
+    for s, row in zip(samples, rows):
+        plant = sample_plant(study, s["values"])
+        a = ride_limit(plant, "rms-course-2in", speeds_kmh=grids["rms-course-2in"], tol_kmh=0.05, **options)
+        b = ride_limit(plant, "halfround-8in", speeds_kmh=grids["halfround-8in"], tol_kmh=0.05, **options)
+        for name, speed, status in ((six, a.absorbed_power_speed_kmh, a.absorbed_power_status),
+                                    (shock, b.shock_speed_kmh, b.shock_status)):
+            assert row[f"{name}.status"] == status, (name, row)
+            statuses.append(status)
+            if status == "crossed":
+                assert row[name] == pytest.approx(speed, abs=0.1), name
+            else:
+                assert math.isnan(row[name]) and row[f"{name}.bound"] == speed
+    assert statuses.count("crossed") == 3 and "at or below" in statuses  # the stiff damper: 2.5 g at 10 km/h already
