@@ -245,55 +245,64 @@ def test_bad_studies_get_one_line_errors(change, match):
     assert "\n" not in str(info.value)
 
 
-def _linear_absorbed_power(station, amplitude_m, frequency_hz, options):
-    """Absorbed power [W] of the linearised station under a sinusoid of ``amplitude_m`` at ``frequency_hz``:
-    the steady-state time mean of the Pradko-Lee filter's output squared, 1/2 |H_ap H_acc|^2 (a / ft)^2, with
-    H_acc = C (j w I - A)^-1 B_w + D_w the hull acceleration's response to the terrain (model.linearize())."""
+def _h2_absorbed_power(station, road_class, speed_kmh, options, band_cycles_per_m=(0.011, 2.83)):
+    """Absorbed power [W] of the linearised station on an ISO 8608 road of ``road_class``: the H2 norm of its
+    road-to-filtered-acceleration response against the road's spectrum,
+    E[y^2] = int |H_ap(f) H_acc(f)|^2 G(f) df / ft^2, with G(f) = Gd(f / V) / V the road's one-sided elevation
+    PSD at speed V [m^2/Hz] (Gd(n) = Gd(n0) (n / n0)^-2 over the band the generator draws, ISO 8608) and
+    H_acc = C (j w I - A)^-1 B_w + D_w the hull acceleration's response to the ground (model.linearize())."""
+    from scipy.integrate import quad
+
     from trackride.analysis.ride import ABSORBED_POWER_FILTER, FT
     from trackride.models import build_model
+    from trackride.terrain.profile import ISO8608_CLASSES, ISO8608_N0
 
     lin = build_model(options["model"], station, lever=options["lever"], gravity=options["gravity"]).linearize()
     row = lin.output_labels.index("bounce_acceleration_mps2")
-    s = 2j * np.pi * frequency_hz
-    h_acc = (lin.C @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B_w) + lin.D[:, :lin.B_w.shape[1]])[row, 0]
-    h_ap = ABSORBED_POWER_FILTER.response(frequency_hz)
-    return 0.5 * abs(h_ap * h_acc) ** 2 * (amplitude_m / FT) ** 2
+    eye = np.eye(lin.A.shape[0])
+    v = speed_kmh / 3.6
+
+    def density(f):
+        h_acc = lin.C[row] @ np.linalg.solve(2j * np.pi * f * eye - lin.A, lin.B_w[:, 0]) + lin.D[row, 0]
+        g = ISO8608_CLASSES[road_class] * (f / v / ISO8608_N0) ** -2 / v
+        return abs(ABSORBED_POWER_FILTER.response(f) * h_acc) ** 2 * g / FT ** 2
+
+    edges = np.geomspace(band_cycles_per_m[0] * v, band_cycles_per_m[1] * v, 40)  # the integrand spans decades
+    return sum(quad(density, a, b, limit=200)[0] for a, b in zip(edges[:-1], edges[1:]))
 
 
-def test_monte_carlo_mean_and_variance_of_absorbed_power_agree_with_the_linearised_model(tmp_path):
-    """Small spreads on a gentle sinusoid: the first-order estimate from the linear model (mean P(theta0),
-    variance sum (dP/dtheta_i)^2 sd_i^2, the derivatives by central differences of the linear model) against
-    Monte Carlo of the non-linear model through the uq runner."""
+def test_monte_carlo_mean_and_variance_of_absorbed_power_on_an_iso8608_road_agree_with_the_linearised_h2_norm(
+        tmp_path):
+    """Small parameter spreads on a class C road drawn afresh for every sample (its seed a factor): the first-order
+    estimate from the linear model's H2 norm against the road's spectrum (mean P(theta0), variance
+    sum (dP/dtheta_i)^2 sd_i^2, the derivatives by central differences of the H2 norm; the norm does not depend on
+    the realisation) against Monte Carlo of the non-linear model through the uq runner."""
     import dataclasses
 
     import trackride as tr
-    from trackride.terrain.profile import sinusoid
 
-    amplitude, wavelength, speed_kmh = 0.005, 10.0, 36.0
-    prof = sinusoid(amplitude, wavelength, 300.0, spacing_m=0.05)
-    course = tmp_path / "sine.csv"
-    course.write_text("distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in
-                                                          zip(prof.distance_m, prof.elevation_m)))
+    speed_kmh = 36.0
     options = {"model": "state-space", "contact": "bilateral", "lever": "constant", "gravity": False,
                "sample_hz": 500.0}
     base = tr.load_station("representative-mbt")
     spreads = {"damping_ns_per_m": 0.03 * base.damping_ns_per_m, "charging_pressure_pa": 0.03 * base.charging_pressure_pa}
     study = uq_study_from_mapping({
         "station": "representative-mbt", "method": "monte-carlo", "sampler": "sobol", "samples": 64, "seed": 2,
-        "options": options, "output": [{"kind": "absorbed-power", "course": str(course), "speed_kmh": speed_kmh}],
+        "options": options, "terrain": [{"kind": "iso8608", "class": "C", "name": "road", "length_m": 300.0,
+                                         "lead_in_m": 10.0}],
+        "output": [{"kind": "absorbed-power", "course": "road", "speed_kmh": speed_kmh}],
         "parameter": [{"key": k, "distribution": "normal", "mean": getattr(base, k), "sd": sd}
                       for k, sd in spreads.items()]})
     summary = run_uq(study, tmp_path / "out", n_workers=1, progress=False, figures=False, report=False)
-    stats = summary["outputs"][f"absorbed-power:sine"]["statistics"]
-    f_hz = speed_kmh / 3.6 / wavelength
-    p0 = _linear_absorbed_power(base, amplitude, f_hz, options)
+    stats = summary["outputs"]["absorbed-power:road"]["statistics"]
+    p0 = _h2_absorbed_power(base, "C", speed_kmh, options)
     var = 0.0
     for k, sd in spreads.items():
         h = 0.5 * sd
-        hi = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) + h}), amplitude, f_hz, options)
-        lo = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) - h}), amplitude, f_hz, options)
+        hi = _h2_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) + h}), "C", speed_kmh, options)
+        lo = _h2_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) - h}), "C", speed_kmh, options)
         var += ((hi - lo) / (2 * h) * sd) ** 2
-    assert stats["sd"]["value"] > 0.05 * stats["mean"]["value"]  # the spreads do move the output
+    assert stats["sd"]["value"] > 0.03 * stats["mean"]["value"]  # the spreads do move the output
     assert stats["mean"]["value"] == pytest.approx(p0, rel=0.03)
     assert stats["sd"]["value"] == pytest.approx(math.sqrt(var), rel=0.15)
 
