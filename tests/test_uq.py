@@ -235,7 +235,10 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
     ({"method": "sobol", "samples": 64, "correlation": {"parameters": ["a", "b"], "matrix": [[1, 0], [0, 1]]}},
      "only for method 'monte-carlo'"),
     ({"colour": 1}, "unknown key"),
-    ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]}, "no such file"),
+    ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]},
+     r"\[\[uq.output\]\] 1: course = 'no-such-course': .*no such file"),
+    ({"terrain": [{"kind": "offset", "course": "no-such-course", "max_offset_m": 1.0}]},
+     r"\[\[uq.terrain\]\] 1: course = 'no-such-course': .*no such file"),
     ({"terrain": [{"kind": "offset", "course": "halfround-8in", "max_offset_m": 500.0}]},
      r"\[\[uq.terrain\]\] 1: max_offset_m = 500.0: must be below the [0-9.]+ m traverse of halfround-8in"),
 ])

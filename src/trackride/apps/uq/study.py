@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 from ..._checks import is_finite_number
-from ...errors import ParameterError
+from ...errors import ParameterError, TerrainError
 from ...io import read_toml_table, resolve_path
 
 __all__ = ["load_uq_study", "uq_study_from_mapping", "make_factor", "to_values", "METHODS", "DISTRIBUTIONS",
@@ -178,7 +178,11 @@ def _course(where, value, base_dir, generated):
     if value in generated:
         return value
     course = resolve_path(value, base_dir, shipped_terrains())
-    load_terrain(course)  # its own one-line error
+    try:
+        load_terrain(course)
+    except TerrainError as exc:  # the loader's one line names the file looked at; this says which entry named it
+        raise TerrainError(f"{where}: course = {value!r}: {str(exc).splitlines()[0]}", key="course",
+                           value=value) from None
     return course
 
 
