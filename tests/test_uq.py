@@ -593,3 +593,29 @@ def test_the_shared_grid_refined_in_batched_rounds_finds_the_speeds_ride_limit_f
             else:
                 assert math.isnan(row[name]) and row[f"{name}.bound"] == speed
     assert statuses.count("crossed") == 3 and "at or below" in statuses  # the stiff damper: 2.5 g at 10 km/h already
+
+
+def test_a_uq_study_finds_its_vehicle_beside_it_and_the_vehicle_its_station_beside_itself(tmp_path, monkeypatch):
+    """A path chain from another folder: the study names sub/vehicle.toml (relative to the study), which names
+    station_b.toml (relative to the vehicle file, in sub/), with a charging pressure the preset does not have."""
+    import trackride
+
+    from trackride.apps.uq import load_uq_study
+
+    sub = tmp_path / "inputs" / "sub"
+    sub.mkdir(parents=True)
+    (tmp_path / "cwd").mkdir()
+    preset = Path(trackride.__file__).parent / "data"
+    station = (preset / "presets" / "representative-mbt.toml").read_text()
+    (sub / "station_b.toml").write_text(station.replace("charging_pressure_pa = 11.4e6", "charging_pressure_pa = 12.3e6"))
+    vehicle = (preset / "vehicles" / "representative-mbt-vehicle.toml").read_text()
+    assert 'station_file = "representative-mbt"' in vehicle and "charging_pressure_pa = 11.4e6" in station
+    (sub / "vehicle.toml").write_text(vehicle.replace('station_file = "representative-mbt"',
+                                                      'station_file = "station_b.toml"'))
+    (tmp_path / "inputs" / "uq.toml").write_text(
+        '[uq]\nvehicle = "sub/vehicle.toml"\nsamples = 4\n'
+        '[[uq.parameter]]\nkey = "hull_mass_kg"\ndistribution = "uniform"\nlow = 5.0e4\nhigh = 5.2e4\n'
+        '[[uq.output]]\nkind = "absorbed-power"\ncourse = "rms-course-2in"\nspeed_kmh = 20.0\n')
+    monkeypatch.chdir(tmp_path / "cwd")
+    study = load_uq_study("../inputs/uq.toml")
+    assert {e["charging_pressure_pa"] for e in study["plant"]["vehicle"]["station"]} == {12.3e6}
