@@ -182,6 +182,8 @@ def _numerical_summary(rows, name, res):
 
 
 def _figures(study, rows, summary, folder):
+    from matplotlib.ticker import LogFormatter
+
     from ..report import figures
 
     outs = study["outputs"]
@@ -258,6 +260,9 @@ def _figures(study, rows, summary, folder):
         else:
             ax2.set_axis_off()
         ax2.grid(alpha=0.3)
+        for a in (ax, ax2):  # sample counts as plain numbers: less than a decade got "1.2 x 10^1" labels over each other
+            a.xaxis.set_major_formatter(LogFormatter())
+            a.xaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False))
     written.append(figures.save(fig, folder / "convergence.png"))
     return written
 
