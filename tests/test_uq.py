@@ -476,7 +476,8 @@ def test_a_bad_chunk_size_is_refused_before_any_run(tmp_path, chunk):
 def test_trackride_uq_from_another_folder_finds_the_files_beside_its_study_and_prints_a_censored_speed(
         tmp_path, monkeypatch):
     """The command as a user meets it: the study names a course beside it and is run from another folder; a
-    speed the grid does not reach is printed as its bound (the command failed formatting its null mean)."""
+    speed the grid does not reach is printed as its bound (the command failed formatting its null mean); the
+    progress bar counts the samples and gives the time left."""
     from click.testing import CliRunner
 
     from trackride.apps.cli import main
@@ -496,6 +497,8 @@ def test_trackride_uq_from_another_folder_finds_the_files_beside_its_study_and_p
     monkeypatch.chdir(tmp_path / "cwd")
     r = CliRunner().invoke(main, ["uq", "../inputs/study.toml", "--out", "out", "--workers", "1"])
     assert r.exit_code == 0, r.output + repr(r.exception)
+    # the progress bar on stderr: samples done of all and the time left ([elapsed<left])
+    assert re.search(r"uq: 100%\|.*\| 2/2 \[\d\d:\d\d<00:00", r.stderr), r.stderr
     assert "ride-speed-6w:gentle [km/h]: mean censored (>= 10)" in r.output and "(2 censored)" in r.output
     assert re.search(r"absorbed-power:gentle \[W\]: mean [0-9.e-]+ \[", r.output)
     rows = pd.read_csv(tmp_path / "cwd" / "out" / "results" / "samples.csv")
