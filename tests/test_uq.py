@@ -622,3 +622,20 @@ def test_a_uq_study_finds_its_vehicle_beside_it_and_the_vehicle_its_station_besi
     monkeypatch.chdir(tmp_path / "cwd")
     study = load_uq_study("../inputs/uq.toml")
     assert {e["charging_pressure_pa"] for e in study["plant"]["vehicle"]["station"]} == {12.3e6}
+
+
+def test_the_bump_stop_time_output_is_the_time_the_arm_spends_beyond_its_bump_stop():
+    """bump-stop-time against a count made here from the same run's arm angle: the time [s] the arm is at or
+    beyond the bump-stop angle, on a course and damper soft enough that it gets there."""
+    from trackride import simulate
+    from trackride.apps.uq.plant import _case, _terrains, evaluate_samples, sample_plant
+
+    study = uq_study_from_mapping(_station_study(samples=2, terrain=[], output=[
+        {"kind": "bump-stop-time", "course": "rms-course-4in", "speed_kmh": 40.0}]))
+    values = {"damping_ns_per_m": 1.2e5, "charging_pressure_pa": 11.4e6}
+    (row,) = evaluate_samples(study, [{"case_id": "0", "index": 0, "values": values}])
+    plant = sample_plant(study, values)
+    run = simulate(**_case(plant, _terrains(study, plant, values)["rms-course-4in"], 40.0, dict(study["options"])))
+    beyond = np.count_nonzero(run["arm_angle_from_rebound_rad"] >= plant.bump_stop_angle_rad) / 500.0
+    assert beyond > 0.01  # the stop is reached
+    assert row["bump-stop-time:rms-course-4in"] == pytest.approx(beyond, abs=1.5 / 500.0)
