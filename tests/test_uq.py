@@ -639,3 +639,25 @@ def test_the_bump_stop_time_output_is_the_time_the_arm_spends_beyond_its_bump_st
     beyond = np.count_nonzero(run["arm_angle_from_rebound_rad"] >= plant.bump_stop_angle_rad) / 500.0
     assert beyond > 0.01  # the stop is reached
     assert row["bump-stop-time:rms-course-4in"] == pytest.approx(beyond, abs=1.5 / 500.0)
+
+
+def test_a_vehicle_road_has_the_coherence_its_terrain_entry_asks_for():
+    """coherence = "identical" gives both tracks one profile; "independent" and the default isotropic surface two,
+    the isotropic ones the two-track generator's for the vehicle's track width."""
+    from trackride.apps.uq.plant import _terrains, sample_plant
+    from trackride.terrain.two_track import iso8608_two_track
+
+    tracks = {}
+    for coherence in ("identical", "independent", "isotropic"):
+        study = uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "samples": 2, "terrain": [
+            {"kind": "iso8608", "class": "D", "name": "road", "length_m": 40.0, "lead_in_m": 20.0,
+             "coherence": coherence}], "output": [{"kind": "driver-rms", "course": "road", "speed_kmh": 36.0}]})
+        values = {"seed:road": 5.0}
+        left, right = _terrains(study, sample_plant(study, values), values)["road"][:2]
+        tracks[coherence] = (left.elevation_m, right.elevation_m)
+    np.testing.assert_allclose(*tracks["identical"], rtol=0, atol=1e-12)  # to round-off of the FFT
+    for c in ("independent", "isotropic"):
+        assert np.corrcoef(*tracks[c])[0, 1] < 0.999
+    expect = iso8608_two_track("D", 40.0, 3.1, seed=5, coherence="isotropic", lead_in_m=20.0)
+    np.testing.assert_array_equal(tracks["isotropic"][1], expect[1].elevation_m)
+    assert not np.array_equal(tracks["independent"][1], tracks["isotropic"][1])

@@ -61,6 +61,20 @@ def sample_plant(study, values: dict):
     return build_plant(tables)
 
 
+def _identical(n_cycles_per_m, track_width_m):
+    """Coherence 1 at every frequency: the right track is the left one (to round-off of the FFT)."""
+    return np.ones_like(n_cycles_per_m)
+
+
+def _independent(n_cycles_per_m, track_width_m):
+    """Coherence 0 at every frequency: the right track has the left one's spectrum and independent phases."""
+    return np.zeros_like(n_cycles_per_m)
+
+
+#: A study's ``coherence`` -> the two-track generator's (:func:`trackride.terrain.two_track.track_coherence`).
+COHERENCE = {"isotropic": "isotropic", "identical": _identical, "independent": _independent}
+
+
 def _terrains(study, plant, values):
     """{course: (left profile, right profile or None, start [m], distance [m])} of one sample's traverses.
 
@@ -80,7 +94,7 @@ def _terrains(study, plant, values):
             seed = int(values[f["name"]])
             if hasattr(plant, "stations"):
                 left, right = iso8608_two_track(f["class"], f["length_m"], plant.track_width_m, seed=seed,
-                                                coherence=f["coherence"], lead_in_m=f["lead_in_m"])
+                                                coherence=COHERENCE[f["coherence"]], lead_in_m=f["lead_in_m"])
                 front = max(p.x_m for p in plant.stations)
             else:
                 left, right, front = iso8608(f["class"], f["length_m"], lead_in_m=f["lead_in_m"], seed=seed), None, 0.0

@@ -210,8 +210,10 @@ def _terrain(i, entry, base_dir, plant_kind):
         if not (is_finite_number(lead) and 0.0 < lead <= 1000.0):
             raise _err(where, "lead_in_m", lead, "allowed above 0 to 1000 [m] (level ground before the roughness, "
                        "so the run starts at rest on it)")
+        from .plant import COHERENCE
+
         coherence = entry.get("coherence", "isotropic")
-        if coherence not in ("isotropic", "identical", "independent"):
+        if coherence not in COHERENCE:
             raise _err(where, "coherence", coherence, "allowed 'isotropic', 'identical', 'independent'")
         name = entry.get("name", f"iso8608-{cls}")
         if not isinstance(name, str) or not name:
