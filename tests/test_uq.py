@@ -235,6 +235,7 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
     ({"method": "sobol", "samples": 64, "correlation": {"parameters": ["a", "b"], "matrix": [[1, 0], [0, 1]]}},
      "only for method 'monte-carlo'"),
     ({"colour": 1}, "unknown key"),
+    ({"options": {"geometry": "as-built"}}, "options.geometry = 'as-built': a vehicle's option"),
     ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]},
      r"\[\[uq.output\]\] 1: course = 'no-such-course': .*no such file"),
     ({"terrain": [{"kind": "offset", "course": "no-such-course", "max_offset_m": 1.0}]},
@@ -661,3 +662,17 @@ def test_a_vehicle_road_has_the_coherence_its_terrain_entry_asks_for():
     expect = iso8608_two_track("D", 40.0, 3.1, seed=5, coherence="isotropic", lead_in_m=20.0)
     np.testing.assert_array_equal(tracks["isotropic"][1], expect[1].elevation_m)
     assert not np.array_equal(tracks["independent"][1], tracks["isotropic"][1])
+
+
+def test_a_station_study_with_the_notes_geometry_runs_as_one_without_it():
+    """options.geometry = "notes" is what a station runs anyway: its samples complete with the same outputs (they
+    failed with a TypeError, the station's statics called with a vehicle's geometry argument)."""
+    from trackride.apps.uq.plant import evaluate_samples
+
+    sample = [{"case_id": "0", "index": 0, "values": {"damping_ns_per_m": 2.5e5, "charging_pressure_pa": 11.4e6}}]
+    rows = []
+    for extra in ({}, {"geometry": "notes"}):
+        study = uq_study_from_mapping(_station_study(terrain=[], options={**_station_study()["options"], **extra}))
+        rows.append(evaluate_samples(study, sample)[0])
+    assert rows[1]["status"] == "complete", rows[1]["message"]
+    assert rows[1]["absorbed-power:rms-course-1in"] == rows[0]["absorbed-power:rms-course-1in"]

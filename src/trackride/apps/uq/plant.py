@@ -256,7 +256,10 @@ def evaluate_samples(study, samples):
             plant = sample_plant(study, s["values"])
             geometry = physical_options(plant, options).get("geometry")
             # statics: no rest inside the stroke raises here, with its reason (in the geometry the runs ride)
-            plant.equilibrium_for(lever, geometry) if geometry else plant.equilibrium_for(lever)
+            if geometry and hasattr(plant, "stations"):  # a vehicle's option; a station rests in the notes' one
+                plant.equilibrium_for(lever, geometry)
+            else:
+                plant.equilibrium_for(lever)
             terrains = _terrains(study, plant, s["values"])
         except Exception as exc:  # noqa: BLE001 - the sample's failure, recorded
             row.update(status="failed", message=f"statics/build: {_one_line(exc)}")

@@ -391,8 +391,12 @@ def uq_study_from_mapping(table: dict, where: str = "uq", base_dir=None) -> dict
     workers = table.get("workers", 2)
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise _err(where, "workers", workers, "a whole number from 1 to 256 (local worker processes)")
+    options = _options(table.get("options", {}), where)
+    if kind == "station" and options.get("geometry") == "as-built":
+        raise _err(where, "options.geometry", "as-built", "a vehicle's option: a single station has no hull rotation "
+                   "to build; allowed 'notes' (what a station runs) or leave it out")
     name = table.get("name", Path(where).stem)
     return {"name": name, "plant_kind": kind, "plant": tables, "factors": factors, "outputs": outputs,
             "method": method, "samples": samples, "seed": seed, "sampler": sampler, "order": order,
             "holdout": float(holdout), "bootstrap": bootstrap, "confidence": float(confidence), "levels": levels,
-            "correlation": correlation, "workers": workers, "options": _options(table.get("options", {}), where)}
+            "correlation": correlation, "workers": workers, "options": options}
