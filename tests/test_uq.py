@@ -135,6 +135,9 @@ def test_a_sample_without_rest_is_a_failed_row_with_its_reason_and_the_summary_s
     assert failed["message"].str.contains("statics").all()
     assert summary["failures"]["n_failed"] == len(failed)
     assert "charging_pressure_pa" in summary["failures"]["statement"] or "weak" in summary["failures"]["statement"]
+    from trackride.apps.uq.results import summary_lines
+
+    assert f"failures: {summary['failures']['statement']}" in summary_lines(summary)  # the command prints it
 
 
 def _study_file(tmp_path, samples):

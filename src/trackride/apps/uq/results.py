@@ -283,10 +283,13 @@ def _fmt(s):
 
 
 def summary_lines(summary) -> list:
-    """The command line's account of a study's summary: counts, each output's mean and 5-95 % with their intervals
-    (a censored one as its bounds, :func:`_fmt`), the surrogate's held-out error, the indices or Morris's mu*."""
+    """The command line's account of a study's summary: counts, the failures' bias statement, each output's mean
+    and 5-95 % with their intervals (a censored one as its bounds, :func:`_fmt`), the surrogate's held-out error,
+    the indices or Morris's mu*."""
     lines = [f"{summary['rows']} samples, {summary['runs']} real runs, {summary['failures']['n_failed']} failed"
              + (f" in {summary['wall_time_s']:.1f} s" if summary.get("wall_time_s") is not None else "")]
+    if summary["failures"]["n_failed"]:  # how many, and whether they bias the statistics (methods.failure_bias)
+        lines.append(f"failures: {summary['failures']['statement']}")
     for name, res in summary["outputs"].items():
         s = res.get("statistics", {})
         cens = f" ({res['censored_samples']} censored)" if res.get("censored_samples") else ""
