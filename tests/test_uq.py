@@ -679,3 +679,21 @@ def test_a_station_study_with_the_notes_geometry_runs_as_one_without_it():
         rows.append(evaluate_samples(study, sample)[0])
     assert rows[1]["status"] == "complete", rows[1]["message"]
     assert rows[1]["absorbed-power:rms-course-1in"] == rows[0]["absorbed-power:rms-course-1in"]
+
+
+def test_a_vehicle_study_may_vary_the_cg_height_its_file_gives():
+    """cg_height_m, a numeric key of the vehicle's file (the as-built geometry's), is a parameter like the others:
+    the sample's plant carries the value, and the driver's ride on a half-round moves with it."""
+    from trackride.apps.uq.plant import evaluate_samples, sample_plant
+
+    study = uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "samples": 2,
+                                   "options": {"model": "state-space", "contact": "bilateral", "sample_hz": 500.0},
+                                   "parameter": [{"key": "cg_height_m", "distribution": "uniform", "low": 0.9,
+                                                  "high": 1.5}],
+                                   "output": [{"kind": "driver-rms", "course": "halfround-6in", "speed_kmh": 20.0}]})
+    samples = [{"case_id": str(i), "index": i, "values": {"cg_height_m": h}} for i, h in enumerate((0.9, 1.5))]
+    assert [sample_plant(study, s["values"]).cg_height_m for s in samples] == [0.9, 1.5]
+    rows = evaluate_samples(study, samples)
+    assert [r["status"] for r in rows] == ["complete"] * 2, rows
+    a, b = (r["driver-rms:halfround-6in"] for r in rows)
+    assert abs(a - b) > 1e-3 * max(a, b)

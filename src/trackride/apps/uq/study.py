@@ -39,11 +39,12 @@ OUTPUTS = {
     "bump-stop-time": ("s", "time in bump-stop contact, worst station, at a given speed"),
 }
 TERRAIN_KINDS = ("iso8608", "offset")
-#: Vehicle-level keys a parameter may vary (besides every numeric station key), and ``cg_shift_m``:
-#: the CG moved forward by that much [m] within the hull, so every station and the driver sit that
-#: much further aft of it (the hull's mass and inertia about the CG are held).
+#: Vehicle-level keys a parameter may vary (besides every numeric station key): the [vehicle] table's
+#: numeric keys (``cg_height_m`` where the vehicle's file gives it), and ``cg_shift_m``: the CG moved
+#: forward by that much [m] within the hull, so every station and the driver sit that much further aft
+#: of it (the hull's mass and inertia about the CG are held).
 VEHICLE_KEYS = ("hull_mass_kg", "pitch_inertia_kgm2", "roll_inertia_kgm2", "track_width_m", "driver_x_m", "driver_y_m",
-                "cg_shift_m")
+                "cg_height_m", "cg_shift_m")
 MAX_SAMPLES = 1_000_000
 _KEYS = ("name", "station", "vehicle", "method", "samples", "seed", "sampler", "order", "holdout", "bootstrap",
          "confidence", "levels", "parameter", "terrain", "output", "correlation", "options", "workers")
@@ -141,7 +142,8 @@ def _plant_keys(study_tables):
     stations = [study_tables["station"]] if "station" in study_tables else study_tables["vehicle"]["station"]
     keys = {k: "station" for k, v in stations[0].items() if is_finite_number(v) and k != "x_m"}
     if "vehicle" in study_tables:
-        keys.update({k: "vehicle" for k in VEHICLE_KEYS})
+        vehicle = study_tables["vehicle"]
+        keys.update({k: "vehicle" for k in VEHICLE_KEYS if k == "cg_shift_m" or is_finite_number(vehicle.get(k))})
     return keys
 
 
