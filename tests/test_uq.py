@@ -697,3 +697,21 @@ def test_a_vehicle_study_may_vary_the_cg_height_its_file_gives():
     assert [r["status"] for r in rows] == ["complete"] * 2, rows
     a, b = (r["driver-rms:halfround-6in"] for r in rows)
     assert abs(a - b) > 1e-3 * max(a, b)
+
+
+def test_an_offset_factor_moves_the_start_on_the_measured_course_and_every_sample_rides_as_far():
+    """A measured course's traverse (the ride limits') started the sample's offset later and shortened by the
+    offset's range, so every sample's run has the same length and stays on the course."""
+    from trackride.analysis.ride_limit import _traverse
+    from trackride.apps.uq.plant import _terrains, sample_plant
+    from trackride.terrain.profile import load_terrain
+
+    study = uq_study_from_mapping(_station_study())  # offset 0 to 50 m on rms-course-1in
+    base_values = {"damping_ns_per_m": 2.5e5, "charging_pressure_pa": 11.4e6}
+    plant = sample_plant(study, base_values)
+    prof = load_terrain("rms-course-1in")
+    start, dist = _traverse(plant, prof, None, None)
+    for offset in (0.0, 12.5, 49.9):
+        got = _terrains(study, plant, {**base_values, "offset:rms-course-1in": offset})["rms-course-1in"]
+        assert got[2:] == (pytest.approx(start + offset), pytest.approx(dist - 50.0))
+        assert got[2] + got[3] <= prof.distance_m[-1]
