@@ -531,6 +531,9 @@ def test_a_study_is_the_same_study_from_any_folder_so_a_resume_from_elsewhere_ke
     assert study_digest(here) == study_digest(there)
     assert [f["name"] for f in there["factors"]] == ["offset:sub/course.csv"]
     assert there["outputs"][0]["course"] == str(course) and there["factors"][0]["course"] == str(course)
+    (tmp_path / "other" / "uq.toml").symlink_to(path)  # through a link: beside the link, as sweep files are read
+    with pytest.raises(TerrainError, match=str(tmp_path / "other" / "sub" / "course.csv")):
+        load_uq_study("uq.toml")
 
 
 def test_each_distribution_truncation_and_the_gaussian_copula_give_the_asked_marginals_and_correlation():

@@ -61,8 +61,13 @@ def load_uq_study(path) -> dict:
     The paths are made absolute, so the study (and the sample ids hashed from it, the journal's
     keys) is the same from whatever folder, by whatever path, the file is named: a study resumed
     from another folder keeps its finished samples."""
+    import os
+    from pathlib import Path
+
     table, p = read_toml_table(path, "uq", "uq study")
-    return uq_study_from_mapping(table, str(p), p.resolve().parent)
+    # normalised, not resolved: a study reached through a symbolic link names its files beside the link, as the
+    # sweep's and the optimiser's files do
+    return uq_study_from_mapping(table, str(p), Path(os.path.abspath(p)).parent)
 
 
 def make_factor(name, distribution, where="factor", **spec) -> dict:
