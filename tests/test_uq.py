@@ -4,6 +4,7 @@ seeds, a separate dask scheduler, and the one-line errors of a bad study."""
 import json
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -134,6 +135,9 @@ def test_a_sample_without_rest_is_a_failed_row_with_its_reason_and_the_summary_s
     assert failed["message"].str.contains("statics").all()
     assert summary["failures"]["n_failed"] == len(failed)
     assert "charging_pressure_pa" in summary["failures"]["statement"] or "weak" in summary["failures"]["statement"]
+    from trackride.apps.uq.results import summary_lines
+
+    assert f"failures: {summary['failures']['statement']}" in summary_lines(summary)  # the command prints it
 
 
 def _study_file(tmp_path, samples):
@@ -234,7 +238,13 @@ def test_the_same_study_runs_on_a_separately_started_dask_scheduler_sample_for_s
     ({"method": "sobol", "samples": 64, "correlation": {"parameters": ["a", "b"], "matrix": [[1, 0], [0, 1]]}},
      "only for method 'monte-carlo'"),
     ({"colour": 1}, "unknown key"),
-    ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]}, "no such file"),
+    ({"options": {"geometry": "as-built"}}, "options.geometry = 'as-built': a vehicle's option"),
+    ({"output": [{"kind": "ride-speed-6w", "course": "no-such-course"}]},
+     r"\[\[uq.output\]\] 1: course = 'no-such-course': .*no such file"),
+    ({"terrain": [{"kind": "offset", "course": "no-such-course", "max_offset_m": 1.0}]},
+     r"\[\[uq.terrain\]\] 1: course = 'no-such-course': .*no such file"),
+    ({"terrain": [{"kind": "offset", "course": "halfround-8in", "max_offset_m": 500.0}]},
+     r"\[\[uq.terrain\]\] 1: max_offset_m = 500.0: must be below the [0-9.]+ m traverse of halfround-8in"),
 ])
 def test_bad_studies_get_one_line_errors(change, match):
     with pytest.raises((ParameterError, TerrainError), match=match) as info:
@@ -242,55 +252,64 @@ def test_bad_studies_get_one_line_errors(change, match):
     assert "\n" not in str(info.value)
 
 
-def _linear_absorbed_power(station, amplitude_m, frequency_hz, options):
-    """Absorbed power [W] of the linearised station under a sinusoid of ``amplitude_m`` at ``frequency_hz``:
-    the steady-state time mean of the Pradko-Lee filter's output squared, 1/2 |H_ap H_acc|^2 (a / ft)^2, with
-    H_acc = C (j w I - A)^-1 B_w + D_w the hull acceleration's response to the terrain (model.linearize())."""
+def _h2_absorbed_power(station, road_class, speed_kmh, options, band_cycles_per_m=(0.011, 2.83)):
+    """Absorbed power [W] of the linearised station on an ISO 8608 road of ``road_class``: the H2 norm of its
+    road-to-filtered-acceleration response against the road's spectrum,
+    E[y^2] = int |H_ap(f) H_acc(f)|^2 G(f) df / ft^2, with G(f) = Gd(f / V) / V the road's one-sided elevation
+    PSD at speed V [m^2/Hz] (Gd(n) = Gd(n0) (n / n0)^-2 over the band the generator draws, ISO 8608) and
+    H_acc = C (j w I - A)^-1 B_w + D_w the hull acceleration's response to the ground (model.linearize())."""
+    from scipy.integrate import quad
+
     from trackride.analysis.ride import ABSORBED_POWER_FILTER, FT
     from trackride.models import build_model
+    from trackride.terrain.profile import ISO8608_CLASSES, ISO8608_N0
 
     lin = build_model(options["model"], station, lever=options["lever"], gravity=options["gravity"]).linearize()
     row = lin.output_labels.index("bounce_acceleration_mps2")
-    s = 2j * np.pi * frequency_hz
-    h_acc = (lin.C @ np.linalg.solve(s * np.eye(lin.A.shape[0]) - lin.A, lin.B_w) + lin.D[:, :lin.B_w.shape[1]])[row, 0]
-    h_ap = ABSORBED_POWER_FILTER.response(frequency_hz)
-    return 0.5 * abs(h_ap * h_acc) ** 2 * (amplitude_m / FT) ** 2
+    eye = np.eye(lin.A.shape[0])
+    v = speed_kmh / 3.6
+
+    def density(f):
+        h_acc = lin.C[row] @ np.linalg.solve(2j * np.pi * f * eye - lin.A, lin.B_w[:, 0]) + lin.D[row, 0]
+        g = ISO8608_CLASSES[road_class] * (f / v / ISO8608_N0) ** -2 / v
+        return abs(ABSORBED_POWER_FILTER.response(f) * h_acc) ** 2 * g / FT ** 2
+
+    edges = np.geomspace(band_cycles_per_m[0] * v, band_cycles_per_m[1] * v, 40)  # the integrand spans decades
+    return sum(quad(density, a, b, limit=200)[0] for a, b in zip(edges[:-1], edges[1:]))
 
 
-def test_monte_carlo_mean_and_variance_of_absorbed_power_agree_with_the_linearised_model(tmp_path):
-    """Small spreads on a gentle sinusoid: the first-order estimate from the linear model (mean P(theta0),
-    variance sum (dP/dtheta_i)^2 sd_i^2, the derivatives by central differences of the linear model) against
-    Monte Carlo of the non-linear model through the uq runner."""
+def test_monte_carlo_mean_and_variance_of_absorbed_power_on_an_iso8608_road_agree_with_the_linearised_h2_norm(
+        tmp_path):
+    """Small parameter spreads on a class C road drawn afresh for every sample (its seed a factor): the first-order
+    estimate from the linear model's H2 norm against the road's spectrum (mean P(theta0), variance
+    sum (dP/dtheta_i)^2 sd_i^2, the derivatives by central differences of the H2 norm; the norm does not depend on
+    the realisation) against Monte Carlo of the non-linear model through the uq runner."""
     import dataclasses
 
     import trackride as tr
-    from trackride.terrain.profile import sinusoid
 
-    amplitude, wavelength, speed_kmh = 0.005, 10.0, 36.0
-    prof = sinusoid(amplitude, wavelength, 300.0, spacing_m=0.05)
-    course = tmp_path / "sine.csv"
-    course.write_text("distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in
-                                                          zip(prof.distance_m, prof.elevation_m)))
+    speed_kmh = 36.0
     options = {"model": "state-space", "contact": "bilateral", "lever": "constant", "gravity": False,
                "sample_hz": 500.0}
     base = tr.load_station("representative-mbt")
     spreads = {"damping_ns_per_m": 0.03 * base.damping_ns_per_m, "charging_pressure_pa": 0.03 * base.charging_pressure_pa}
     study = uq_study_from_mapping({
         "station": "representative-mbt", "method": "monte-carlo", "sampler": "sobol", "samples": 64, "seed": 2,
-        "options": options, "output": [{"kind": "absorbed-power", "course": str(course), "speed_kmh": speed_kmh}],
+        "options": options, "terrain": [{"kind": "iso8608", "class": "C", "name": "road", "length_m": 300.0,
+                                         "lead_in_m": 10.0}],
+        "output": [{"kind": "absorbed-power", "course": "road", "speed_kmh": speed_kmh}],
         "parameter": [{"key": k, "distribution": "normal", "mean": getattr(base, k), "sd": sd}
                       for k, sd in spreads.items()]})
     summary = run_uq(study, tmp_path / "out", n_workers=1, progress=False, figures=False, report=False)
-    stats = summary["outputs"][f"absorbed-power:sine"]["statistics"]
-    f_hz = speed_kmh / 3.6 / wavelength
-    p0 = _linear_absorbed_power(base, amplitude, f_hz, options)
+    stats = summary["outputs"]["absorbed-power:road"]["statistics"]
+    p0 = _h2_absorbed_power(base, "C", speed_kmh, options)
     var = 0.0
     for k, sd in spreads.items():
         h = 0.5 * sd
-        hi = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) + h}), amplitude, f_hz, options)
-        lo = _linear_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) - h}), amplitude, f_hz, options)
+        hi = _h2_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) + h}), "C", speed_kmh, options)
+        lo = _h2_absorbed_power(dataclasses.replace(base, **{k: getattr(base, k) - h}), "C", speed_kmh, options)
         var += ((hi - lo) / (2 * h) * sd) ** 2
-    assert stats["sd"]["value"] > 0.05 * stats["mean"]["value"]  # the spreads do move the output
+    assert stats["sd"]["value"] > 0.03 * stats["mean"]["value"]  # the spreads do move the output
     assert stats["mean"]["value"] == pytest.approx(p0, rel=0.03)
     assert stats["sd"]["value"] == pytest.approx(math.sqrt(var), rel=0.15)
 
@@ -456,3 +475,246 @@ def test_a_bad_chunk_size_is_refused_before_any_run(tmp_path, chunk):
     with pytest.raises(ParameterError, match=f"chunk_size = {chunk!r}") as info:
         run_uq(uq_study_from_mapping(_station_study()), tmp_path / "out", chunk_size=chunk, progress=False)
     assert "\n" not in str(info.value) and not (tmp_path / "out").exists()
+
+
+def test_trackride_uq_from_another_folder_finds_the_files_beside_its_study_and_prints_a_censored_speed(
+        tmp_path, monkeypatch):
+    """The command as a user meets it: the study names a course beside it and is run from another folder; a
+    speed the grid does not reach is printed as its bound (the command failed formatting its null mean); the
+    progress bar counts the samples and gives the time left."""
+    from click.testing import CliRunner
+
+    from trackride.apps.cli import main
+    from trackride.terrain.profile import sinusoid
+
+    (tmp_path / "inputs" / "sub").mkdir(parents=True)
+    prof = sinusoid(0.005, 10.0, 150.0, spacing_m=0.05)
+    (tmp_path / "inputs" / "sub" / "gentle.csv").write_text(
+        "distance_m,elevation_m\n" + "".join(f"{d:.3f},{z:.8f}\n" for d, z in zip(prof.distance_m, prof.elevation_m)))
+    lines = ["[uq]", 'station = "representative-mbt"', "samples = 2", "seed = 1", "bootstrap = 50",
+             "[uq.options]", 'model = "state-space"', 'contact = "bilateral"', "sample_hz = 500.0",
+             "[[uq.parameter]]", 'key = "damping_ns_per_m"', 'distribution = "uniform"', "low = 2.2e5", "high = 2.8e5",
+             "[[uq.output]]", 'kind = "absorbed-power"', 'course = "sub/gentle.csv"', "speed_kmh = 10.0",
+             "[[uq.output]]", 'kind = "ride-speed-6w"', 'course = "sub/gentle.csv"', "speeds_kmh = [5.0, 10.0]"]
+    (tmp_path / "inputs" / "study.toml").write_text("\n".join(lines) + "\n")
+    (tmp_path / "cwd").mkdir()
+    monkeypatch.chdir(tmp_path / "cwd")
+    r = CliRunner().invoke(main, ["uq", "../inputs/study.toml", "--out", "out", "--workers", "1"])
+    assert r.exit_code == 0, r.output + repr(r.exception)
+    # the progress bar on stderr: samples done of all and the time left ([elapsed<left])
+    assert re.search(r"uq: 100%\|.*\| 2/2 \[\d\d:\d\d<00:00", r.stderr), r.stderr
+    assert "ride-speed-6w:gentle [km/h]: mean censored (>= 10)" in r.output and "(2 censored)" in r.output
+    assert re.search(r"absorbed-power:gentle \[W\]: mean [0-9.e-]+ \[", r.output)
+    rows = pd.read_csv(tmp_path / "cwd" / "out" / "results" / "samples.csv")
+    assert (rows["status"] == "complete").all() and len(rows) == 2
+
+
+def test_a_study_is_the_same_study_from_any_folder_so_a_resume_from_elsewhere_keeps_its_samples(tmp_path, monkeypatch):
+    """Sample ids hash the study: named by another path from another folder, the same file must give the same
+    study (its course paths absolute), or a resume from there would run every finished sample again."""
+    from trackride.apps.uq import load_uq_study
+    from trackride.apps.uq.runner import study_digest
+
+    (tmp_path / "inputs" / "sub").mkdir(parents=True)
+    (tmp_path / "other").mkdir()
+    course = tmp_path / "inputs" / "sub" / "course.csv"
+    course.write_text("distance_m,elevation_m\n" + "".join(f"{0.5 * i:.1f},{0.01 * math.sin(i / 5):.6f}\n"
+                                                            for i in range(400)))
+    path = tmp_path / "inputs" / "uq.toml"
+    path.write_text('[uq]\nstation = "representative-mbt"\nsamples = 4\n'
+                    '[[uq.terrain]]\nkind = "offset"\ncourse = "sub/course.csv"\nmax_offset_m = 10.0\n'
+                    '[[uq.output]]\nkind = "absorbed-power"\ncourse = "sub/course.csv"\nspeed_kmh = 20.0\n')
+    monkeypatch.chdir(tmp_path / "inputs")
+    here = load_uq_study("uq.toml")
+    monkeypatch.chdir(tmp_path / "other")
+    there = load_uq_study("../inputs/uq.toml")
+    assert study_digest(here) == study_digest(there)
+    assert [f["name"] for f in there["factors"]] == ["offset:sub/course.csv"]
+    assert there["outputs"][0]["course"] == str(course) and there["factors"][0]["course"] == str(course)
+    (tmp_path / "other" / "uq.toml").symlink_to(path)  # through a link: beside the link, as sweep files are read
+    with pytest.raises(TerrainError, match=str(tmp_path / "other" / "sub" / "course.csv")):
+        load_uq_study("uq.toml")
+
+
+def test_each_distribution_truncation_and_the_gaussian_copula_give_the_asked_marginals_and_correlation():
+    """Monte Carlo values of each distribution against its moments computed here from scipy.stats (the lognormal's
+    mean and sd are of the value itself), a truncated normal inside its bounds, and the copula's correlation of
+    the normal scores 0.6 between two parameters while the marginals stay as asked."""
+    n = 4000
+    params = [{"key": "damping_ns_per_m", "distribution": "normal", "mean": 2.5e5, "sd": 3e4, "truncate": [2.2e5, 3.1e5]},
+              {"key": "charging_pressure_pa", "distribution": "lognormal", "mean": 11.4e6, "sd": 1.5e6},
+              {"key": "track_stiffness_n_per_m", "distribution": "triangular", "low": 1.4e6, "mode": 1.8e6, "high": 2.0e6},
+              {"key": "sprung_mass_kg", "distribution": "uniform", "low": 3500.0, "high": 3900.0}]
+    study = uq_study_from_mapping({"station": "representative-mbt", "samples": n, "seed": 7, "parameter": params,
+                                   "correlation": {"parameters": ["damping_ns_per_m", "charging_pressure_pa"],
+                                                   "matrix": [[1.0, 0.6], [0.6, 1.0]]},
+                                   "output": [{"kind": "absorbed-power", "course": "rms-course-1in", "speed_kmh": 20.0}]})
+    from scipy import stats
+
+    from trackride.apps.uq.methods import design
+
+    x = design(study)["values"]
+    s2 = math.log1p((1.5e6 / 11.4e6) ** 2)
+    expected = [stats.truncnorm(-1.0, 2.0, loc=2.5e5, scale=3e4),
+                stats.lognorm(math.sqrt(s2), scale=11.4e6 * math.exp(-0.5 * s2)),
+                stats.triang(2.0 / 3.0, loc=1.4e6, scale=0.6e6), stats.uniform(3500.0, 400.0)]
+    assert expected[1].mean() == pytest.approx(11.4e6) and expected[1].std() == pytest.approx(1.5e6)
+    for j, dist in enumerate(expected):
+        lo, hi = dist.support()
+        assert np.all((x[:, j] >= lo) & (x[:, j] <= hi)), params[j]["key"]
+        # the Latin hypercube's points fill each marginal's quantiles: a Kolmogorov-Smirnov test cannot tell them
+        assert stats.kstest(x[:, j], dist.cdf).statistic < 1.5 / math.sqrt(n), params[j]["key"]
+    scores = np.column_stack([stats.norm.ppf(d.cdf(x[:, j])) for j, d in enumerate(expected)])
+    r = np.corrcoef(scores.T)
+    assert r[0, 1] == pytest.approx(0.6, abs=0.03)
+    assert np.all(np.abs(r[np.triu_indices(4, 1)][1:]) < 0.05)  # every other pair independent
+
+
+def test_the_shared_grid_refined_in_batched_rounds_finds_the_speeds_ride_limit_finds():
+    """Each sample's 6 W and 2.5 g speeds from the study's shared grid, refined in batched rounds, against
+    trackride.ride_limit's own search of the same plant on the same course: the same status, and a crossed
+    speed within both searches' tolerance (each within tol_kmh of the crossing)."""
+    from trackride.analysis.ride_limit import ride_limit
+    from trackride.apps.uq.plant import evaluate_samples, sample_plant
+
+    options = {"model": "state-space", "contact": "bilateral", "sample_hz": 500.0}
+    grids = {"rms-course-2in": [5.0, 10.0, 20.0, 40.0], "halfround-8in": [10.0, 20.0, 40.0]}
+    study = uq_study_from_mapping({
+        "station": "representative-mbt", "samples": 2, "options": options,
+        "parameter": [{"key": "damping_ns_per_m", "distribution": "uniform", "low": 1.5e5, "high": 3.5e5}],
+        "output": [{"kind": "ride-speed-6w", "course": "rms-course-2in", "speeds_kmh": grids["rms-course-2in"],
+                    "tol_kmh": 0.05},
+                   {"kind": "shock-speed", "course": "halfround-8in", "speeds_kmh": grids["halfround-8in"],
+                    "tol_kmh": 0.05}]})
+    samples = [{"case_id": str(i), "index": i, "values": {"damping_ns_per_m": v}} for i, v in enumerate((1.6e5, 3.4e5))]
+    rows = evaluate_samples(study, samples)
+    six, shock = (o["name"] for o in study["outputs"])
+    statuses = []
+    for s, row in zip(samples, rows):
+        plant = sample_plant(study, s["values"])
+        a = ride_limit(plant, "rms-course-2in", speeds_kmh=grids["rms-course-2in"], tol_kmh=0.05, **options)
+        b = ride_limit(plant, "halfround-8in", speeds_kmh=grids["halfround-8in"], tol_kmh=0.05, **options)
+        for name, speed, status in ((six, a.absorbed_power_speed_kmh, a.absorbed_power_status),
+                                    (shock, b.shock_speed_kmh, b.shock_status)):
+            assert row[f"{name}.status"] == status, (name, row)
+            statuses.append(status)
+            if status == "crossed":
+                assert row[name] == pytest.approx(speed, abs=0.1), name
+            else:
+                assert math.isnan(row[name]) and row[f"{name}.bound"] == speed
+    assert statuses.count("crossed") == 3 and "at or below" in statuses  # the stiff damper: 2.5 g at 10 km/h already
+
+
+def test_a_uq_study_finds_its_vehicle_beside_it_and_the_vehicle_its_station_beside_itself(tmp_path, monkeypatch):
+    """A path chain from another folder: the study names sub/vehicle.toml (relative to the study), which names
+    station_b.toml (relative to the vehicle file, in sub/), with a charging pressure the preset does not have."""
+    import trackride
+
+    from trackride.apps.uq import load_uq_study
+
+    sub = tmp_path / "inputs" / "sub"
+    sub.mkdir(parents=True)
+    (tmp_path / "cwd").mkdir()
+    preset = Path(trackride.__file__).parent / "data"
+    station = (preset / "presets" / "representative-mbt.toml").read_text()
+    (sub / "station_b.toml").write_text(station.replace("charging_pressure_pa = 11.4e6", "charging_pressure_pa = 12.3e6"))
+    vehicle = (preset / "vehicles" / "representative-mbt-vehicle.toml").read_text()
+    assert 'station_file = "representative-mbt"' in vehicle and "charging_pressure_pa = 11.4e6" in station
+    (sub / "vehicle.toml").write_text(vehicle.replace('station_file = "representative-mbt"',
+                                                      'station_file = "station_b.toml"'))
+    (tmp_path / "inputs" / "uq.toml").write_text(
+        '[uq]\nvehicle = "sub/vehicle.toml"\nsamples = 4\n'
+        '[[uq.parameter]]\nkey = "hull_mass_kg"\ndistribution = "uniform"\nlow = 5.0e4\nhigh = 5.2e4\n'
+        '[[uq.output]]\nkind = "absorbed-power"\ncourse = "rms-course-2in"\nspeed_kmh = 20.0\n')
+    monkeypatch.chdir(tmp_path / "cwd")
+    study = load_uq_study("../inputs/uq.toml")
+    assert {e["charging_pressure_pa"] for e in study["plant"]["vehicle"]["station"]} == {12.3e6}
+
+
+def test_the_bump_stop_time_output_is_the_time_the_arm_spends_beyond_its_bump_stop():
+    """bump-stop-time against a count made here from the same run's arm angle: the time [s] the arm is at or
+    beyond the bump-stop angle, on a course and damper soft enough that it gets there."""
+    from trackride import simulate
+    from trackride.apps.uq.plant import _case, _terrains, evaluate_samples, sample_plant
+
+    study = uq_study_from_mapping(_station_study(samples=2, terrain=[], output=[
+        {"kind": "bump-stop-time", "course": "rms-course-4in", "speed_kmh": 40.0}]))
+    values = {"damping_ns_per_m": 1.2e5, "charging_pressure_pa": 11.4e6}
+    (row,) = evaluate_samples(study, [{"case_id": "0", "index": 0, "values": values}])
+    plant = sample_plant(study, values)
+    run = simulate(**_case(plant, _terrains(study, plant, values)["rms-course-4in"], 40.0, dict(study["options"])))
+    beyond = np.count_nonzero(run["arm_angle_from_rebound_rad"] >= plant.bump_stop_angle_rad) / 500.0
+    assert beyond > 0.01  # the stop is reached
+    assert row["bump-stop-time:rms-course-4in"] == pytest.approx(beyond, abs=1.5 / 500.0)
+
+
+def test_a_vehicle_road_has_the_coherence_its_terrain_entry_asks_for():
+    """coherence = "identical" gives both tracks one profile; "independent" and the default isotropic surface two,
+    the isotropic ones the two-track generator's for the vehicle's track width."""
+    from trackride.apps.uq.plant import _terrains, sample_plant
+    from trackride.terrain.two_track import iso8608_two_track
+
+    tracks = {}
+    for coherence in ("identical", "independent", "isotropic"):
+        study = uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "samples": 2, "terrain": [
+            {"kind": "iso8608", "class": "D", "name": "road", "length_m": 40.0, "lead_in_m": 20.0,
+             "coherence": coherence}], "output": [{"kind": "driver-rms", "course": "road", "speed_kmh": 36.0}]})
+        values = {"seed:road": 5.0}
+        left, right = _terrains(study, sample_plant(study, values), values)["road"][:2]
+        tracks[coherence] = (left.elevation_m, right.elevation_m)
+    np.testing.assert_allclose(*tracks["identical"], rtol=0, atol=1e-12)  # to round-off of the FFT
+    for c in ("independent", "isotropic"):
+        assert np.corrcoef(*tracks[c])[0, 1] < 0.999
+    expect = iso8608_two_track("D", 40.0, 3.1, seed=5, coherence="isotropic", lead_in_m=20.0)
+    np.testing.assert_array_equal(tracks["isotropic"][1], expect[1].elevation_m)
+    assert not np.array_equal(tracks["independent"][1], tracks["isotropic"][1])
+
+
+def test_a_station_study_with_the_notes_geometry_runs_as_one_without_it():
+    """options.geometry = "notes" is what a station runs anyway: its samples complete with the same outputs (they
+    failed with a TypeError, the station's statics called with a vehicle's geometry argument)."""
+    from trackride.apps.uq.plant import evaluate_samples
+
+    sample = [{"case_id": "0", "index": 0, "values": {"damping_ns_per_m": 2.5e5, "charging_pressure_pa": 11.4e6}}]
+    rows = []
+    for extra in ({}, {"geometry": "notes"}):
+        study = uq_study_from_mapping(_station_study(terrain=[], options={**_station_study()["options"], **extra}))
+        rows.append(evaluate_samples(study, sample)[0])
+    assert rows[1]["status"] == "complete", rows[1]["message"]
+    assert rows[1]["absorbed-power:rms-course-1in"] == rows[0]["absorbed-power:rms-course-1in"]
+
+
+def test_a_vehicle_study_may_vary_the_cg_height_its_file_gives():
+    """cg_height_m, a numeric key of the vehicle's file (the as-built geometry's), is a parameter like the others:
+    the sample's plant carries the value, and the driver's ride on a half-round moves with it."""
+    from trackride.apps.uq.plant import evaluate_samples, sample_plant
+
+    study = uq_study_from_mapping({"vehicle": "representative-mbt-vehicle", "samples": 2,
+                                   "options": {"model": "state-space", "contact": "bilateral", "sample_hz": 500.0},
+                                   "parameter": [{"key": "cg_height_m", "distribution": "uniform", "low": 0.9,
+                                                  "high": 1.5}],
+                                   "output": [{"kind": "driver-rms", "course": "halfround-6in", "speed_kmh": 20.0}]})
+    samples = [{"case_id": str(i), "index": i, "values": {"cg_height_m": h}} for i, h in enumerate((0.9, 1.5))]
+    assert [sample_plant(study, s["values"]).cg_height_m for s in samples] == [0.9, 1.5]
+    rows = evaluate_samples(study, samples)
+    assert [r["status"] for r in rows] == ["complete"] * 2, rows
+    a, b = (r["driver-rms:halfround-6in"] for r in rows)
+    assert abs(a - b) > 1e-3 * max(a, b)
+
+
+def test_an_offset_factor_moves_the_start_on_the_measured_course_and_every_sample_rides_as_far():
+    """A measured course's traverse (the ride limits') started the sample's offset later and shortened by the
+    offset's range, so every sample's run has the same length and stays on the course."""
+    from trackride.analysis.ride_limit import _traverse
+    from trackride.apps.uq.plant import _terrains, sample_plant
+    from trackride.terrain.profile import load_terrain
+
+    study = uq_study_from_mapping(_station_study())  # offset 0 to 50 m on rms-course-1in
+    base_values = {"damping_ns_per_m": 2.5e5, "charging_pressure_pa": 11.4e6}
+    plant = sample_plant(study, base_values)
+    prof = load_terrain("rms-course-1in")
+    start, dist = _traverse(plant, prof, None, None)
+    for offset in (0.0, 12.5, 49.9):
+        got = _terrains(study, plant, {**base_values, "offset:rms-course-1in": offset})["rms-course-1in"]
+        assert got[2:] == (pytest.approx(start + offset), pytest.approx(dist - 50.0))
+        assert got[2] + got[3] <= prof.distance_m[-1]

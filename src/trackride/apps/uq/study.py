@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 from ..._checks import is_finite_number
-from ...errors import ParameterError
+from ...errors import ParameterError, TerrainError
 from ...io import read_toml_table, resolve_path
 
 __all__ = ["load_uq_study", "uq_study_from_mapping", "make_factor", "to_values", "METHODS", "DISTRIBUTIONS",
@@ -39,11 +39,12 @@ OUTPUTS = {
     "bump-stop-time": ("s", "time in bump-stop contact, worst station, at a given speed"),
 }
 TERRAIN_KINDS = ("iso8608", "offset")
-#: Vehicle-level keys a parameter may vary (besides every numeric station key), and ``cg_shift_m``:
-#: the CG moved forward by that much [m] within the hull, so every station and the driver sit that
-#: much further aft of it (the hull's mass and inertia about the CG are held).
+#: Vehicle-level keys a parameter may vary (besides every numeric station key): the [vehicle] table's
+#: numeric keys (``cg_height_m`` where the vehicle's file gives it), and ``cg_shift_m``: the CG moved
+#: forward by that much [m] within the hull, so every station and the driver sit that much further aft
+#: of it (the hull's mass and inertia about the CG are held).
 VEHICLE_KEYS = ("hull_mass_kg", "pitch_inertia_kgm2", "roll_inertia_kgm2", "track_width_m", "driver_x_m", "driver_y_m",
-                "cg_shift_m")
+                "cg_height_m", "cg_shift_m")
 MAX_SAMPLES = 1_000_000
 _KEYS = ("name", "station", "vehicle", "method", "samples", "seed", "sampler", "order", "holdout", "bootstrap",
          "confidence", "levels", "parameter", "terrain", "output", "correlation", "options", "workers")
@@ -55,9 +56,18 @@ def _err(where, key, value, allowed):
 
 
 def load_uq_study(path) -> dict:
-    """The study of a TOML file with one ``[uq]`` table (docs/uq.md), checked; paths relative to the file."""
+    """The study of a TOML file with one ``[uq]`` table (docs/uq.md), checked; paths relative to the file.
+
+    The paths are made absolute, so the study (and the sample ids hashed from it, the journal's
+    keys) is the same from whatever folder, by whatever path, the file is named: a study resumed
+    from another folder keeps its finished samples."""
+    import os
+    from pathlib import Path
+
     table, p = read_toml_table(path, "uq", "uq study")
-    return uq_study_from_mapping(table, str(p), p.parent)
+    # normalised, not resolved: a study reached through a symbolic link names its files beside the link, as the
+    # sweep's and the optimiser's files do
+    return uq_study_from_mapping(table, str(p), Path(os.path.abspath(p)).parent)
 
 
 def make_factor(name, distribution, where="factor", **spec) -> dict:
@@ -137,7 +147,8 @@ def _plant_keys(study_tables):
     stations = [study_tables["station"]] if "station" in study_tables else study_tables["vehicle"]["station"]
     keys = {k: "station" for k, v in stations[0].items() if is_finite_number(v) and k != "x_m"}
     if "vehicle" in study_tables:
-        keys.update({k: "vehicle" for k in VEHICLE_KEYS})
+        vehicle = study_tables["vehicle"]
+        keys.update({k: "vehicle" for k in VEHICLE_KEYS if k == "cg_shift_m" or is_finite_number(vehicle.get(k))})
     return keys
 
 
@@ -174,7 +185,11 @@ def _course(where, value, base_dir, generated):
     if value in generated:
         return value
     course = resolve_path(value, base_dir, shipped_terrains())
-    load_terrain(course)  # its own one-line error
+    try:
+        load_terrain(course)
+    except TerrainError as exc:  # the loader's one line names the file looked at; this says which entry named it
+        raise TerrainError(f"{where}: course = {value!r}: {str(exc).splitlines()[0]}", key="course",
+                           value=value) from None
     return course
 
 
@@ -202,8 +217,10 @@ def _terrain(i, entry, base_dir, plant_kind):
         if not (is_finite_number(lead) and 0.0 < lead <= 1000.0):
             raise _err(where, "lead_in_m", lead, "allowed above 0 to 1000 [m] (level ground before the roughness, "
                        "so the run starts at rest on it)")
+        from .plant import COHERENCE
+
         coherence = entry.get("coherence", "isotropic")
-        if coherence not in ("isotropic", "identical", "independent"):
+        if coherence not in COHERENCE:
             raise _err(where, "coherence", coherence, "allowed 'isotropic', 'identical', 'independent'")
         name = entry.get("name", f"iso8608-{cls}")
         if not isinstance(name, str) or not name:
@@ -214,7 +231,8 @@ def _terrain(i, entry, base_dir, plant_kind):
     if not (is_finite_number(mx) and mx > 0):
         raise _err(where, "max_offset_m", mx, "required, > 0 [m]: the start offset is uniform from 0 to it")
     course = _course(where, entry.get("course"), base_dir, ())
-    return {**make_factor(f"offset:{course}", "uniform", where, low=0.0, high=float(mx)), "kind": "offset",
+    # named by the course as the file writes it (a column x.offset:<course> the same from any folder)
+    return {**make_factor(f"offset:{entry['course']}", "uniform", where, low=0.0, high=float(mx)), "kind": "offset",
             "course": course, "max_offset_m": float(mx)}
 
 
@@ -302,6 +320,18 @@ def uq_study_from_mapping(table: dict, where: str = "uq", base_dir=None) -> dict
         if short is not None:
             raise _err(where, "lead_in_m", short["lead_in_m"], f"the vehicle's wheels span {max(xs) - min(xs):g} m: "
                        "the lead-in must hold them all, so the run starts at rest on level ground")
+    offsets = [(i, f) for i, f in enumerate(terrain, start=1) if f["kind"] == "offset"]
+    if offsets:  # each sample rides the course's traverse less the offset range (plant._terrains): some must be left
+        from ...analysis.ride_limit import _traverse
+        from ...terrain.profile import load_terrain
+        from ..optimize.study import build_plant
+
+        plant = build_plant(tables)
+        for i, f in offsets:
+            dist = _traverse(plant, load_terrain(f["course"]), None, None)[1]
+            if not f["max_offset_m"] < dist:
+                raise _err(f"[[uq.terrain]] {i}", "max_offset_m", f["max_offset_m"], f"must be below the {dist:.6g} m "
+                           f"traverse of {f['course']}: each sample rides the traverse less the offset range")
     factors = params + terrain
     if not factors:
         raise ParameterError(f"{where}: no [[uq.parameter]] or [[uq.terrain]]; give at least one uncertain factor")
@@ -368,8 +398,12 @@ def uq_study_from_mapping(table: dict, where: str = "uq", base_dir=None) -> dict
     workers = table.get("workers", 2)
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 256:
         raise _err(where, "workers", workers, "a whole number from 1 to 256 (local worker processes)")
+    options = _options(table.get("options", {}), where)
+    if kind == "station" and options.get("geometry") == "as-built":
+        raise _err(where, "options.geometry", "as-built", "a vehicle's option: a single station has no hull rotation "
+                   "to build; allowed 'notes' (what a station runs) or leave it out")
     name = table.get("name", Path(where).stem)
     return {"name": name, "plant_kind": kind, "plant": tables, "factors": factors, "outputs": outputs,
             "method": method, "samples": samples, "seed": seed, "sampler": sampler, "order": order,
             "holdout": float(holdout), "bootstrap": bootstrap, "confidence": float(confidence), "levels": levels,
-            "correlation": correlation, "workers": workers, "options": _options(table.get("options", {}), where)}
+            "correlation": correlation, "workers": workers, "options": options}
