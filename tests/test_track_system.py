@@ -258,3 +258,28 @@ def test_a_belt_going_slack_is_an_event():
     tension = np.concatenate([r["left_belt_tension_n"], r["right_belt_tension_n"]])
     assert np.min(tension) == 0.0 and np.max(tension) > 1e3  # slack and taut
     assert r.summary["numerical_change"]["driver_rms_acceleration_mps2"] < 5e-3
+
+
+def test_a_damped_contacts_switching_function_changes_sign_where_its_force_law_does():
+    """laws.contact_switch is positive exactly where the spring and damper push (s > 0 and k s + c s' > 0), negative
+    where the force is zero, continuous, and zero at touch-down and the damper's pull-off, not where the wheel leaves
+    the ground (its force is zero on both sides there: the damper has already held it at zero)."""
+    from trackride.physics import laws
+
+    k, c = 8.4e5, 3.3e3
+    none = np.empty(0)
+
+    def g(s, v):
+        return laws.contact_switch(laws.TRACK_LOSSY, s, v, k, c, none, none, none, 0)
+
+    rng = np.random.default_rng(25)
+    for s, v in zip(rng.uniform(-2e-3, 2e-3, 2000), rng.uniform(-1.0, 1.0, 2000)):
+        pushes = s > 0.0 and k * s + c * v > 0.0
+        assert (g(s, v) > 0.0) == pushes
+        assert laws.contact_force(laws.TRACK_LOSSY, s, v, k, c, none, none, none, 0) == (k * s + c * v if pushes else 0.0)
+    for v in (-0.5, -1e-3, 1e-3, 0.5):  # continuous across the ground
+        assert abs(g(1e-12, v) - g(-1e-12, v)) < 1e-5
+    assert g(0.0, -0.2) < 0.0 and g(1e-6, -0.2) < 0.0 and g(-1e-6, -0.2) < 0.0  # leaving the ground: no zero
+    assert g(-1e-6, 0.2) < 0.0 < g(1e-6, 0.2)  # touch-down
+    s0 = 0.2 * c / k
+    assert g(s0 * 1.001, -0.2) > 0.0 > g(s0 * 0.999, -0.2)  # the damper's pull-off, on the ground

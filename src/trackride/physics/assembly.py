@@ -54,7 +54,7 @@ from .._jit import kernel
 from .gas_spring import gas_pressure, restoring_moment_exact
 from .belt import B_SIZE, SCRATCH_SIZE, side_tension, slack_margin
 from .kinematics import strut_kinematics_c, wheel_lever, wheel_rise_c
-from .laws import contact_force, stop_moment
+from .laws import contact_force, contact_switch, stop_moment
 from .parts import SPRING_GAS, SPRING_TORSION, damper_law_force, pchip_eval, telescopic_geometry, torsion_bar_moment
 from .series import gravity_series_stiffness_k, secant_factor, series_stiffness, track_series_stiffness_k
 
@@ -232,6 +232,16 @@ def contact_load(row, s, s_rate):
     return contact_force(int(row[R_TRACK]), s, s_rate, row[R_KT], row[R_CT], row[R_CTAB:R_CTAB + n],
                          row[R_CTAB + MAX_KNOTS:R_CTAB + MAX_KNOTS + n],
                          row[R_CTAB + 2 * MAX_KNOTS:R_CTAB + 2 * MAX_KNOTS + n], n) - row[R_FTST]
+
+
+@kernel(inline=True)
+def contact_switch_of(row, s, s_rate):
+    """The station's damped lossy contact's switching function [N] at compression ``s`` [m] and its rate
+    ``s_rate`` [m/s] (:func:`~.laws.contact_switch`: touch-down and the damper's pull-off, not the lift-off)."""
+    n = int(row[R_NCTAB])
+    return contact_switch(int(row[R_TRACK]), s, s_rate, row[R_KT], row[R_CT], row[R_CTAB:R_CTAB + n],
+                          row[R_CTAB + MAX_KNOTS:R_CTAB + MAX_KNOTS + n],
+                          row[R_CTAB + 2 * MAX_KNOTS:R_CTAB + 2 * MAX_KNOTS + n], n)
 
 
 @kernel(inline=True)

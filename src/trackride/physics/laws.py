@@ -38,6 +38,7 @@ __all__ = [
     "TRACK_LOSSY",
     "TRACK_LOSSY_TABLE",
     "contact_force",
+    "contact_switch",
     "LossyContact",
     "TabulatedContact",
     "STOPS_NONE",
@@ -89,6 +90,29 @@ def contact_force(code, s, s_rate, k_t, c_t, xs, fs, ds, n):
     else:
         spring = pchip_eval(s, xs, fs, ds, n)
     return max(spring + c_t * s_rate, 0.0)
+
+
+@kernel(inline=True)
+def contact_switch(code, s, s_rate, k_t, c_t, xs, fs, ds, n):
+    """A damped lossy contact's switching function [N] (:func:`contact_force`'s kinks, for event location): zero
+    exactly where its force changes formula, positive where the spring and damper push, negative where the force
+    is zero,
+
+        g = k_t s + min(0, c s')            for s <= 0,
+        g = min(k_t s, f(s) + c s')          for s > 0,
+
+    f the spring's force (k_t s, or the table's; ``k_t`` then its secant stiffness, a scale). Its zeros are the
+    touch-down (s = 0 with s' >= 0: the force jumps from 0 to c s') and the damper's pull-off and return (f(s) +
+    c s' = 0 on the ground: the force reaches zero and is held there). The wheel leaving the ground (s = 0 with
+    s' < 0) is none: the damper has already held the force at zero (f(0) + c s' < 0), and it is zero on both
+    sides. Continuous in s and s' (f(0) = 0)."""
+    if not s > 0.0:
+        return k_t * s + min(0.0, c_t * s_rate)
+    if code == TRACK_LOSSY:
+        spring = k_t * s
+    else:
+        spring = pchip_eval(s, xs, fs, ds, n)
+    return min(k_t * s, spring + c_t * s_rate)
 
 
 @kernel(inline=True)

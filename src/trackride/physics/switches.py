@@ -15,9 +15,11 @@ the other, computed from the very quantities the laws are given in :mod:`.assemb
 event is where the law itself changes. Station ``i`` owns the functions
 ``i * N_SWITCH + k`` for the kinds ``k``:
 
-* ``SW_TRACK``: total track compression ``s`` [m] (unilateral contact only: also a lossy contact);
-* ``SW_CONTACT_PULL``: a lossy contact's spring and damper force ``f(s) + c s'`` [N], where the contact would
-  pull and is held at zero instead (a lossy contact with damping only);
+* ``SW_TRACK``: total track compression ``s`` [m] (unilateral contact only: also an undamped lossy contact);
+* ``SW_CONTACT_PULL``: a damped lossy contact's :func:`~.laws.contact_switch` [N] in place of ``SW_TRACK``: zero at
+  touch-down and where the damper would pull and the force is held at zero instead. The wheel leaving the ground
+  is no kink of a damped contact (the force is already held at zero, and is zero off the ground), so ``s`` alone
+  would locate an event where the law does not change, and miss the pull-off where it does;
 * ``SW_REBOUND``, ``SW_BUMP``: the arm's clearance to the rebound and bump stop [rad]
   (elastic stops only);
 * ``SW_DAMPER_RATE``: the damper's compression rate ``v`` [m/s] (bilinear damper with
@@ -52,7 +54,8 @@ __all__ = ["N_SWITCH", "SW_TRACK", "SW_REBOUND", "SW_BUMP", "SW_DAMPER_RATE", "S
  N_SWITCH) = range(9)
 #: What each kind of switching function marks (for event logs and summaries).
 SWITCH_NAMES = ("track lift-off/touch-down", "rebound stop", "bump stop", "damper rate change at zero velocity",
-                "damper blow-off", "damper table knot", "torsion-bar table knot", "lossy contact at zero force")
+                "damper blow-off", "damper table knot", "torsion-bar table knot",
+                "lossy contact touch-down or pull-off")
 #: Modes per station: the current interval of the damper's table and of the bar's table.
 N_MODE = 2
 #: The value of a switching function the station's laws do not have (never a crossing: every crossing needs
@@ -90,11 +93,11 @@ def station_switches(row, phi_l, rate, s_track, s_rate, u_c, mode, out):
     for k in range(N_SWITCH):
         out[k] = INACTIVE
     code = int(row[asm.R_TRACK])
-    if code != TRACK_BILATERAL:
+    if code >= TRACK_LOSSY and row[asm.R_CT] > 0.0:
+        # a damped contact's kinks in one function: touch-down and the damper's pull-off; its lift-off is none
+        out[SW_CONTACT_PULL] = asm.contact_switch_of(row, s_track, s_rate)
+    elif code != TRACK_BILATERAL:
         out[SW_TRACK] = s_track
-        if code >= TRACK_LOSSY and row[asm.R_CT] > 0.0:
-            # zero counts as the positive side: off the ground the function is the (positive) 1 N
-            out[SW_CONTACT_PULL] = asm.contact_load(row, s_track, s_rate) + row[asm.R_FTST] if s_track > 0.0 else 1.0
     if int(row[asm.R_STOPS]) == STOPS_ELASTIC:
         out[SW_REBOUND] = phi_l - row[asm.R_PHI_REB]
         out[SW_BUMP] = row[asm.R_PHI_BUMP] - phi_l
