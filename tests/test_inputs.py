@@ -130,6 +130,27 @@ def test_terrain_non_numeric(tmp_path):
         tr.load_terrain(_csv(tmp_path, "0,0\n1,abc\n"))
 
 
+@pytest.mark.parametrize("body", [
+    None,  # the shipped 2-in course
+    "distance_m,elevation_m\n0,0\n\n0.05,0.001,extra\n0.1,-2e-3\n",
+    "distance_m,elevation_m\r\n0,0\r\n0.05,1.25e-3\r\n",
+    'distance_m,elevation_m\n"0","0"\n0.05, 0.1 \n1_0,0\n',  # a quoted cell, spaces, an underscore (line by line)
+])
+def test_the_fast_terrain_reader_reads_what_the_line_by_line_reader_does(body):
+    """A terrain CSV parsed by NumPy's C reader gives the very numbers the line-by-line reader gives, and whatever it
+    refuses is read (and judged) line by line."""
+    from importlib import resources
+
+    from trackride.terrain import profile as P
+
+    text = (resources.files("trackride") / "data" / "terrain" / "rms_course_2in.csv").read_text() if body is None else body
+    by_rows = P._read_csv_rows(text, "t")
+    for got, want in zip(P._read_csv(text, "t"), by_rows):
+        assert got.dtype == want.dtype and np.array_equal(got, want)
+    if body is None:
+        assert P._read_csv_fast(text) is not None and by_rows[0].size > 10_000
+
+
 def test_terrain_nan(tmp_path):
     with pytest.raises(tr.TerrainError, match=r"point 1 .*not finite"):
         tr.load_terrain(_csv(tmp_path, "0,0\n1,nan\n2,0\n"))

@@ -17,6 +17,7 @@ The measured ride courses shipped with trackride (``rms-course-1in``, ``-2in``,
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
@@ -179,7 +180,32 @@ def shipped_terrains() -> list[str]:
 
 def _read_csv(text: str, origin: str) -> tuple[np.ndarray, np.ndarray]:
     """(distance [m], elevation [m]) of a ``distance_m,elevation_m`` CSV text; errors name the line and carry
-    ``key`` (the column or ``"header"``) and ``value`` (the text found)."""
+    ``key`` (the column or ``"header"``) and ``value`` (the text found).
+
+    A well-formed file is parsed by NumPy's C reader (a 10 000-line course in milliseconds, where the line-by-line
+    reader took tens: a run given a file path reads it every call); anything it refuses is read line by line
+    (:func:`_read_csv_rows`), which judges it and names the line. Both give the numbers float() reads."""
+    fast = _read_csv_fast(text)
+    return fast if fast is not None else _read_csv_rows(text, origin)
+
+
+def _read_csv_fast(text: str):
+    """(distance, elevation) of a CSV text whose header is ``distance_m,elevation_m`` and whose every other line is
+    two or more numeric cells (or empty), by ``numpy.loadtxt``; None for anything else (its judge is
+    :func:`_read_csv_rows`)."""
+    head, _, body = text.partition("\n")
+    if [c.strip() for c in head.split(",")][:2] != ["distance_m", "elevation_m"] or not body.strip():
+        return None
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", usecols=(0, 1), ndmin=2, comments=None, quotechar='"',
+                          dtype=np.float64)
+    except ValueError:
+        return None
+    return np.ascontiguousarray(data[:, 0]), np.ascontiguousarray(data[:, 1])
+
+
+def _read_csv_rows(text: str, origin: str) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_read_csv` line by line (Python's csv reader): every error names its line."""
     rows = list(csv.reader(text.splitlines()))
     if not rows:
         raise TerrainError(f"{origin}: empty file; expected a header 'distance_m,elevation_m' and data rows",
