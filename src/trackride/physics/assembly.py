@@ -392,22 +392,41 @@ def belt_place(row, phi_l, as_built):
     variants: its energy is that of the wheels' true places)."""
     if as_built:
         bx, bz, dbx, dbz = swung_wheel_place(row, phi_l)
-        return bx, bz - row[R_BZ], dbx, dbz
-    return row[R_X], wheel_rise_c(phi_l, row[R_RHO], row[R_COS_RHO], row[R_L]), 0.0, wheel_lever(phi_l, row[R_RHO], row[R_L])
+        return belt_place_as_built(row, bx, bz, dbx, dbz)
+    return belt_place_notes(row, phi_l, wheel_lever(phi_l, row[R_RHO], row[R_L]))
 
 
 @kernel(inline=True)
-def belt_moments(z, H, S, work, as_built):
-    """Every arm's belt moment less its static value [N m] into work's belt block (:func:`belt_moment_of`); the
-    belts' tensions are those of :func:`~.belt.side_tension`. Returns FAIL_NONFINITE where a belt cannot close."""
-    n = S.shape[0]
-    nq = n + int(H[H_NH])
+def belt_place_notes(row, phi_l, l_phi):
+    """:func:`belt_place` in the notes' geometry with the wheel's lever L_phi = dX_phi/dphi [m] given: the
+    right-hand side passes the one its station's forces computed (one sine a wheel, not two)."""
+    return row[R_X], wheel_rise_c(phi_l, row[R_RHO], row[R_COS_RHO], row[R_L]), 0.0, l_phi
+
+
+@kernel(inline=True)
+def belt_place_as_built(row, bx, bz, dbx, dbz):
+    """:func:`belt_place` as built from :func:`swung_wheel_place`'s wheel centre (bx, bz) in the hull frame and its
+    rate (dbx, dbz): the right-hand side passes the one its station's loads computed (no trigonometry of its own)."""
+    return bx, bz - row[R_BZ], dbx, dbz
+
+
+@kernel(inline=True)
+def belt_store_place(work, n, i, row, bx, bz, dbx, dbz, rate):
+    """Station ``i``'s wheel place in the belt frame [m], its rate per arm rotation [m/rad] and its arm rate [rad/s]
+    into work's belt block, and its belt moment reset to less its static value, -M_b0 [N m] (for
+    :func:`belt_tensions`)."""
     o = _W_FIXED + _W_PER_STATION * n
-    for i in range(n):
-        bx, bz, dbx, dbz = belt_place(S[i], z[nq + i], as_built)
-        work[o + i], work[o + n + i], work[o + 2 * n + i], work[o + 3 * n + i] = bx, bz, dbx, dbz
-        work[o + 4 * n + i] = z[i]
-        work[o + 5 * n + i] = -S[i, R_BM0]
+    work[o + i], work[o + n + i], work[o + 2 * n + i], work[o + 3 * n + i] = bx, bz, dbx, dbz
+    work[o + 4 * n + i] = rate
+    work[o + 5 * n + i] = -row[R_BM0]
+
+
+@kernel(inline=True)
+def belt_tensions(H, n, work):
+    """The belts' tensions (:func:`~.belt.side_tension`) from the wheel places in work's belt block
+    (:func:`belt_store_place`, every station's), and each arm's belt moment less its static value [N m] added into
+    it (:func:`belt_moment_of`). Returns FAIL_NONFINITE where a belt cannot close."""
+    o = _W_FIXED + _W_PER_STATION * n
     for side in range(int(H[H_NBELT])):
         b0 = N_HULL + side * B_SIZE
         tension, _, _, _ = side_tension(H[b0:b0 + B_SIZE], work[o:o + n], work[o + n:o + 2 * n], work[o + 2 * n:o + 3 * n],
@@ -416,6 +435,19 @@ def belt_moments(z, H, S, work, as_built):
         if not math.isfinite(tension):
             return FAIL_NONFINITE
     return OK
+
+
+@kernel(inline=True)
+def belt_moments(z, H, S, work, as_built):
+    """Every arm's belt moment less its static value [N m] into work's belt block (:func:`belt_moment_of`) at state
+    ``z``: :func:`belt_place` of every station, then :func:`belt_tensions` (the right-hand side stores the places
+    from its own station loop instead). Returns FAIL_NONFINITE where a belt cannot close."""
+    n = S.shape[0]
+    nq = n + int(H[H_NH])
+    for i in range(n):
+        bx, bz, dbx, dbz = belt_place(S[i], z[nq + i], as_built)
+        belt_store_place(work, n, i, S[i], bx, bz, dbx, dbz, z[i])
+    return belt_tensions(H, n, work)
 
 
 @kernel(inline=True)
@@ -559,19 +591,17 @@ def rhs_as_built(z, w, u, H, S, work, out):
     work[_W_M + 8] = H[H_IX]
     thd, psd = z[n + 1], z[n + 2]
     rx, ry, rz, cp, sp = turned_vertical(H, z[q0 + 1], z[q0 + 2])
-    if H[H_NBELT] > 0:
-        status = belt_moments(z, H, S, work, True)
-        if status != OK:
-            return status
+    belts = H[H_NBELT] > 0
     for i in range(n):
         row = S[i]
         phi_l, rate = z[nq + i], z[i]
         q_arm, status = arm_moment(row, phi_l, rate, u[2 * i], u[2 * i + 1])
         if status != OK:
             return status
-        if H[H_NBELT] > 0:
-            q_arm += belt_moment_of(work, n, i)
         bx, bz, dbx, dbz = swung_wheel_place(row, phi_l)
+        if belts:  # the belt's wheel place is this one (its moment is added below, once every wheel is placed)
+            px, pz, pdx, pdz = belt_place_as_built(row, bx, bz, dbx, dbz)
+            belt_store_place(work, n, i, row, px, pz, pdx, pdz, rate)
         by = row[R_Y]
         rise = wheel_rise_in_space(row, z[q0], rx, ry, rz, bx, bz)
         tx, ty, tz, py, pz = hull_jacobian(bx, by, bz, cp, sp)
@@ -600,6 +630,17 @@ def rhs_as_built(z, w, u, H, S, work, out):
         work[_W_M + 4] += m * (jj11 - k1 * k1 / L2)
         work[_W_M + 5] += m * (jj12 - k1 * k2 / L2)
         work[_W_M + 8] += m * (jj22 - k2 * k2 / L2)
+    if belts:  # the belts' moments on the arms, in the arms' forces as q_arm above
+        status = belt_tensions(H, n, work)
+        if status != OK:
+            return status
+        for i in range(n):
+            base = _W_FIXED + _W_PER_STATION * i
+            m_b = belt_moment_of(work, n, i)
+            L2 = S[i, R_L] * S[i, R_L]
+            work[base] += m_b
+            for j in range(3):
+                work[_W_B + j] -= work[base + 1 + j] * m_b / L2
     work[_W_M + 3], work[_W_M + 6], work[_W_M + 7] = work[_W_M + 1], work[_W_M + 2], work[_W_M + 5]
     _solve_hull(work, 3)
     for i in range(n):
@@ -632,30 +673,40 @@ def rhs(z, w, u, H, S, work, out):
     q_off = _W_FIXED
     l_off = _W_FIXED + n
     belts = H[H_NBELT] > 0
-    if belts:
-        status = belt_moments(z, H, S, work, False)
-        if status != OK:
-            return status
     rates = H[H_RATES] > 0
     for i in range(n):
         row = S[i]
         _lever_vector(row, nh, work, _W_A)
         hull_rise = hull_rise_at(row, nh, z, nq + n)
         st = station_forces(row, z[nq + i], z[i], hull_rise, hull_rise_at(row, nh, z, n), w[i],
-                            w[n + i] if rates else 0.0, u[2 * i], u[2 * i + 1],
-                            belt_moment_of(work, n, i) if belts else 0.0, work[_W_T:_W_T + 4])
+                            w[n + i] if rates else 0.0, u[2 * i], u[2 * i + 1], 0.0, work[_W_T:_W_T + 4])
         if st != OK:
             return st
         L2 = row[R_L] * row[R_L]
         d_f, q_i, l_phi, centripetal = work[_W_T], work[_W_T + 1], work[_W_T + 2], work[_W_T + 3]
         work[q_off + i] = q_i
         work[l_off + i] = l_phi
+        if belts:  # the belt's wheel place from this wheel's lever (its moment is added below, every wheel placed)
+            px, pz, pdx, pdz = belt_place_notes(row, z[nq + i], l_phi)
+            belt_store_place(work, n, i, row, px, pz, pdx, pdz, z[i])
         red = row[R_ML] * (1.0 - l_phi * l_phi / L2)
         for j in range(nh):
             aj = work[_W_A + j]
             work[_W_B + j] += aj * (d_f - centripetal - l_phi / L2 * q_i)
             for k in range(nh):
                 work[_W_M + 3 * j + k] += red * aj * work[_W_A + k]
+    if belts:  # the belts' moments on the arms, in Q_i and the hull's share of it as station_forces' m_belt
+        status = belt_tensions(H, n, work)
+        if status != OK:
+            return status
+        for i in range(n):
+            row = S[i]
+            m_b = belt_moment_of(work, n, i)
+            work[q_off + i] += m_b
+            _lever_vector(row, nh, work, _W_A)
+            share = work[l_off + i] / (row[R_L] * row[R_L]) * m_b
+            for j in range(nh):
+                work[_W_B + j] -= work[_W_A + j] * share
     _solve_hull(work, nh)
     for i in range(n):
         row = S[i]
