@@ -225,6 +225,25 @@ def _idler_part(r, convex, p, k, q, pp, ln, th):
 
 
 @kernel(inline=True)
+def _turned(th, tx0, tz0, tx1, tz1):
+    """The angle atan2(t_z1, t_x1) [rad] of the unit direction t_1 that is close to t_0 of angle ``th``: th +
+    asin(t_0 x t_1) by the arcsine's series to its c^9 term where |c| = |t_0 x t_1| < 0.05 and t_0 . t_1 > 0 (the
+    first term left out, 63 c^11 / 2816, is under 1.1e-16 rad there: atan2's own rounding), wrapped into (-pi,
+    pi] as atan2's; atan2 itself elsewhere. Halley's iterates turn the idler's spans by 1e-2 rad or less: this
+    spares the two atan2 of each iteration (the length needs the angles, :func:`_span_term`)."""
+    c = tx0 * tz1 - tz0 * tx1
+    if abs(c) < 0.05 and tx0 * tx1 + tz0 * tz1 > 0.0:
+        c2 = c * c
+        a = th + c * (1.0 + c2 * (1.0 / 6.0 + c2 * (3.0 / 40.0 + c2 * (5.0 / 112.0 + c2 * (35.0 / 1152.0)))))
+        if a > math.pi:
+            a -= 2.0 * math.pi
+        elif a <= -math.pi:
+            a += 2.0 * math.pi
+        return a
+    return math.atan2(tz1, tx1)
+
+
+@kernel(inline=True)
 def _idler_slopes(p, k, tx, tz, ln, ex, ez):
     """dL/ds [m/m] and d^2L/ds^2 [1/m] of the idler moved by s along e: (t_in - t_out) . e, and, as a span's
     direction turns by n n^T / l per move of its end (n its normal, l its length: the tangent line pivots on the
@@ -253,8 +272,9 @@ def side_tension(B, bx, bz, dbx, dbz, rates, scratch, moments):
 
     The idler's travel solves L(s) = L_0 by Halley's method from s = 0 on the idler's part of the length alone
     (the rest does not move with it), with the exact slope and curvature (:func:`_idler_slopes`): cubic
-    convergence, two or three evaluations of two spans from a miss of centimetres; the same iterations from the
-    same start at every call (the right-hand side keeps no state)."""
+    convergence, two or three evaluations of two spans from a miss of centimetres, their angles turned from the last
+    iterate's by :func:`_turned` (no atan2); the same iterations from the same start at every call (the
+    right-hand side keeps no state)."""
     m = MAX_CIRCLES
     cx, cz, r, convex = scratch[_S_CX * m:], scratch[_S_CZ * m:], scratch[_S_R * m:], scratch[_S_CONVEX * m:]
     tx, tz, ln, th = scratch[_S_TX * m:], scratch[_S_TZ * m:], scratch[_S_LN * m:], scratch[_S_TH * m:]
@@ -288,9 +308,11 @@ def side_tension(B, bx, bz, dbx, dbz, rates, scratch, moments):
             den = 2.0 * g * g - miss * curv
             s -= 2.0 * miss * g / den if den > 0.0 else miss / g  # Halley's step; Newton's where it would not hold
             x, z = x0 + s * ex, z0 + s * ez
+            px, pz = tx[p], tz[p]
+            kx, kz = tx[k], tz[k]
             tx[p], tz[p], ln[p] = belt_span(cx[p], cz[p], r[p], x, z, r[k])
             tx[k], tz[k], ln[k] = belt_span(x, z, r[k], cx[q], cz[q], r[q])
-            th[p], th[k] = math.atan2(tz[p], tx[p]), math.atan2(tz[k], tx[k])
+            th[p], th[k] = _turned(th[p], px, pz, tx[p], tz[p]), _turned(th[k], kx, kz, tx[k], tz[k])
             length = rest + _idler_part(r, convex, p, k, q, pp, ln, th)
             g, curv = _idler_slopes(p, k, tx, tz, ln, ex, ez)
         if not abs(length - B[B_L0]) <= 1e3 * _NEWTON_TOL_M:
