@@ -147,30 +147,40 @@ def integrate(kind, H, S, T, W, U, z0, t_samples, rtol, atol, h_first, h_min, ma
     receives the status code, the samples filled, the time of a failure, the rhs count, the last
     proposed step (to continue with), the accepted and rejected steps, the last rejection's
     cause, the events located and the steps cut at one. Returns the status code.
+
+    This allocates the run's scratch and hands it to :func:`_steps`, which is compiled without Numba's
+    reference-counted runtime: with the runtime, every array passed into an inlined function in the step loop
+    (the right-hand side's call through ``systems.evaluate``, the inputs' interpolation) was counted in and out
+    at every stage, 18 atomic operations a stage, which the runtime's pruning does not remove across their
+    branches.
     """
     n = z0.shape[0]
     nw = W.shape[1]
-    nu = U.shape[1]
     work = np.empty(WORK_FIXED + WORK_PER_STATION * S.shape[0])
-    K = np.empty((7, n))
-    z = z0.copy()
-    znew = np.empty(n)
-    ztmp = np.empty(n)
-    dz = np.empty(n)
-    stage = np.empty(n)  # a stage's derivative, copied into its row of K (a row view of K would be reference-counted)
-    Q = np.empty((n, 4))
-    rates = input_rates(kind, H)
-    w = np.zeros(2 * nw if rates else nw)
-    slope = np.zeros(nw)
-    u = np.empty(nu)
+    w = np.zeros(2 * nw) if input_rates(kind, H) else np.zeros(nw)
     n_g = switch_count(kind, H, S) if events else 0
-    g_old = np.empty(n_g)
-    g_new = np.empty(n_g)
-    act = np.empty(n_g, dtype=np.int64)  # the functions the laws have (the others are +inf throughout)
+    K = np.empty((7, n))
+    Q = np.empty((n, 4))
+    act = np.empty(n_g, dtype=np.int64)
+    mode = np.zeros(S.shape[0] * N_MODE)
+    return _steps(kind, H, S, T, W, U, z0.copy(), t_samples, rtol, atol, h_first, h_min, max_steps, n_g, Z_out, D_out,
+                  E_out, info, work, K, np.empty(n), np.empty(n), np.empty(n), np.empty(n), Q, w, np.zeros(nw),
+                  np.empty(U.shape[1]), np.empty(n_g), np.empty(n_g), act, mode, np.empty(N_SWITCH))
+
+
+@kernel
+def _steps(kind, H, S, T, W, U, z, t_samples, rtol, atol, h_first, h_min, max_steps, n_g, Z_out, D_out, E_out, info,
+           work, K, znew, ztmp, dz, stage, Q, w, slope, u, g_old, g_new, act, mode, scratch):
+    """The step loop of :func:`integrate` on its scratch: ``z`` the state (the initial one, overwritten), ``n_g``
+    the switching functions to watch (0: events off), the rest as :func:`integrate` allocates them (``stage`` a
+    stage's derivative, copied into its row of ``K``: a row view of K passed to the right-hand side would be
+    a view made at every stage)."""
+    n = z.shape[0]
+    nw = W.shape[1]
+    nu = U.shape[1]
+    rates = w.shape[0] > nw
     n_act = 0
     tables = False  # any function whose mode (a table's interval) can change
-    mode = np.zeros(S.shape[0] * N_MODE)
-    scratch = np.empty(N_SWITCH)
     n_log = E_out.shape[0]
     n_s = t_samples.shape[0]
     j = 0
