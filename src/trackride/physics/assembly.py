@@ -542,7 +542,7 @@ def rhs_as_built(z, w, u, H, S, work, out):
     n = S.shape[0]
     nq = n + 3
     q0 = nq + n
-    for k in range(_W_FIXED):
+    for k in range(_W_BELT):  # the sums; the belt's scratch after them is written before it is read
         work[k] = 0.0
     work[_W_M] = H[H_MASS]
     work[_W_M + 4] = H[H_IY]
@@ -613,7 +613,7 @@ def rhs(z, w, u, H, S, work, out):
     n = S.shape[0]
     nh = int(H[H_NH])
     nq = n + nh
-    for k in range(_W_FIXED):
+    for k in range(_W_BELT):  # the sums; the belt's scratch after them is written before it is read
         work[k] = 0.0
     work[_W_M] = H[H_MASS]
     if nh == 3:
