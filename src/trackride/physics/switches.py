@@ -134,6 +134,16 @@ def station_modes(row, phi_l, rate, mode):
     return changed
 
 
+@kernel(inline=True)
+def _contact_arguments(z, w, H, S, i):
+    """Station ``i``'s track compression [m] and its rate [m/s] (:func:`~.assembly.track_compression_at`) where its
+    contact has a kink; (0, 0) for a bilateral track, whose functions :func:`station_switches` leaves inactive
+    without reading them (the wheel's rise and lever cost a sine at every step)."""
+    if int(S[i, asm.R_TRACK]) == TRACK_BILATERAL:
+        return 0.0, 0.0
+    return asm.track_compression_at(z, w, H, S, i)
+
+
 @kernel
 def switch_count(H, S):
     """The number of switching functions of a lumped system (N_SWITCH per station, inactive ones included; then
@@ -147,7 +157,7 @@ def switches(z, w, u, H, S, mode, g):
     n = S.shape[0]
     nq = n + int(H[asm.H_NH])
     for i in range(n):
-        s, s_rate = asm.track_compression_at(z, w, H, S, i)
+        s, s_rate = _contact_arguments(z, w, H, S, i)
         station_switches(S[i], z[nq + i], z[i], s, s_rate, u[2 * i], mode[N_MODE * i:N_MODE * (i + 1)],
                          g[N_SWITCH * i:N_SWITCH * (i + 1)])
     if H[asm.H_NBELT] > 0:
@@ -176,6 +186,6 @@ def switch_value(z, w, u, H, S, mode, k, scratch):
     if i >= n:  # a belt's
         asm.belt_slack_margins(z, H, S, scratch)
         return scratch[k - N_SWITCH * n]
-    s, s_rate = asm.track_compression_at(z, w, H, S, i)
+    s, s_rate = _contact_arguments(z, w, H, S, i)
     station_switches(S[i], z[nq + i], z[i], s, s_rate, u[2 * i], mode[N_MODE * i:N_MODE * (i + 1)], scratch)
     return scratch[k - N_SWITCH * i]
