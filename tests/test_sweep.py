@@ -416,11 +416,11 @@ def test_a_case_past_the_time_limit_is_killed_and_the_others_complete(tmp_path):
     out = tmp_path / "limited"
     # the limit counts a child's start (interpreter, imports, the compiled cache): 5 s timed the quick 2 s cases out
     # on the shared 2-core machine at a load of 14, so the limit leaves room for a loaded machine
-    rows = run_sweep(cases, out, n_workers=1, chunk_size=3, time_limit_s=15.0, progress=False)  # one task, in order
+    rows = run_sweep(cases, out, n_workers=1, chunk_size=3, time_limit_s=10.0, progress=False)  # one task, in order
     assert [r["status"] for r in rows] == ["complete", "timeout", "complete"]
     cut = rows[1]
-    assert cut["time_limit_s"] == 15.0 and cut["error_type"] == "TimeoutError"
-    assert "ran past time_limit_s = 15 s" in cut["message"]
+    assert cut["time_limit_s"] == 10.0 and cut["error_type"] == "TimeoutError"
+    assert "ran past time_limit_s = 10 s" in cut["message"]
     pid = int(cut["message"].split("process ")[1].split()[0])
     assert not psutil.pid_exists(pid)  # really stopped, not left running
     for row, case in zip((rows[0], rows[2]), quick):  # a child's row is the row of the same case run here
@@ -429,9 +429,9 @@ def test_a_case_past_the_time_limit_is_killed_and_the_others_complete(tmp_path):
         assert row["absorbed_power_w"] == here["absorbed_power_w"]
     assert pd.read_csv(out / "sweep.csv")["status"].tolist() == ["complete", "timeout", "complete"]
     again = []
-    run_sweep(cases, out, n_workers=1, time_limit_s=15.0, progress=False, on_row=lambda row, n, t: again.append(row))
+    run_sweep(cases, out, n_workers=1, time_limit_s=10.0, progress=False, on_row=lambda row, n, t: again.append(row))
     assert again == []  # a timeout under the same limit is final; only a larger limit retries it
-    assert sweep_module._retry(cut, 16.0) and sweep_module._retry(cut, None) and not sweep_module._retry(cut, 15.0)
+    assert sweep_module._retry(cut, 11.0) and sweep_module._retry(cut, None) and not sweep_module._retry(cut, 10.0)
 
 
 def test_time_limit_from_the_file_and_its_range(tmp_path):
