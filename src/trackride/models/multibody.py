@@ -53,7 +53,7 @@ from ..physics.gas_spring import gas_pressure_of
 from ..physics.kinematics import rod_offset_of as rod_offset
 from ..physics.kinematics import strut_compression_of as strut_compression
 from ..physics.kinematics import strut_lever_of as strut_lever
-from ..physics.laws import ElasticStops, LossyContact, contact_force, track_law
+from ..physics.laws import ElasticStops, LossyContact, track_law
 from ..statics import equilibrium
 
 __all__ = [
@@ -78,8 +78,6 @@ _STRUT_REFERENCE_M = 1.0
 _VOLUME_CAP = 1.0 - 1e-9
 #: Radius of gyration of the piston [m] (its rotations are held by the prismatic joint).
 _PISTON_GYRATION_M = 0.05
-#: The empty table a linear lossy contact passes to the contact kernel.
-_NO_TABLE = np.zeros(1)
 
 
 def exudyn_available() -> bool:
@@ -305,7 +303,7 @@ def _add_track(mbs, arm, s, placement, W, contact, keep, ground_rate):
     """The track: a spring on the wheel centre's vertical coordinate, force k_t (offset - u_z) with offset
     z_free - z_W + Y (bilateral: Exudyn's linear law; unilateral: a symbolic law that never pulls), or the track
     system's lossy contact (a :class:`~trackride.physics.laws.LossyContact`): a Python law that calls the lumped
-    models' own kernel :func:`~trackride.physics.laws.contact_force` at the compression offset - u_z and its rate
+    models' own kernel (:meth:`~trackride.physics.laws.LossyContact.force`) at the compression offset - u_z and its rate
     dY/dt - u_z'. The ground's rate is not a coordinate Exudyn sees (the ground node stands still; Y moves the
     offset, a parameter): it is ``ground_rate[0]`` [m/s], set with Y by :func:`set_track_input`."""
     import exudyn as exu
@@ -318,15 +316,14 @@ def _add_track(mbs, arm, s, placement, W, contact, keep, ground_rate):
     m_wheel_z = mbs.AddMarker(MarkerNodeCoordinate(nodeNumber=mbs.GetObject(arm)["nodeNumber"], coordinate=2))
     offset = float(placement.track_free_z_m - W[2])
     if isinstance(contact, LossyContact):
-        code, k, c = contact.code, contact.stiffness_n_per_m, contact.damping_ns_per_m
+        k, c = contact.stiffness_n_per_m, contact.damping_ns_per_m
         # the parameters Exudyn reads for its Jacobian of the connector; the force is the user function's
         track = mbs.AddObject(ObjectConnectorCoordinateSpringDamper(markerNumbers=[m_ground, m_wheel_z], stiffness=k,
                                                                     damping=c, offset=offset))
 
         def lossy(mbs_, t, itemNumber, displacement, velocity, stiffness, damping, offset):
             # the connector's force pulls the wheel down when positive: minus the contact's push
-            return -contact_force(code, offset - displacement, ground_rate[0] - velocity, k, c, _NO_TABLE, _NO_TABLE,
-                                  _NO_TABLE, 0)
+            return -contact.force(offset - displacement, ground_rate[0] - velocity)
 
         keep.append(lossy)
         mbs.SetObjectParameter(track, "springForceUserFunction", lossy)

@@ -498,7 +498,7 @@ class MultibodyVehicle:
             # reads the compression's rate, the ground's less the wheel's)
             compression = mbs_.GetObjectParameter(row[0].track, "offset") - (z_w - row[5])
             if lossy:
-                return float(law(compression, row[0].ground_rate[0] - z_rate))
+                return float(law.force(compression, row[0].ground_rate[0] - z_rate))
             return max(row[1] * compression, 0.0) if unilateral else row[1] * compression
 
         def lumped_height(R, r_h, r_w, row):

@@ -178,9 +178,14 @@ class LossyContact:
     code = TRACK_LOSSY
     mode = "unilateral"
 
+    def force(self, s, s_rate=0.0):
+        """The contact's force [N] at one compression ``s`` [m] and its rate ``s_rate`` [m/s] (scalars: the
+        multibody models' spring laws call this at every residual, without :meth:`__call__`'s broadcasting)."""
+        return contact_force(self.code, s, s_rate, self.stiffness_n_per_m, self.damping_ns_per_m, _EMPTY, _EMPTY,
+                             _EMPTY, 0)
+
     def __call__(self, q, qdot=0.0):
-        return _each(lambda code, s, v: contact_force(code, s, v, self.stiffness_n_per_m, self.damping_ns_per_m,
-                                                      _EMPTY, _EMPTY, _EMPTY, 0), self.code, q, qdot)
+        return _each(lambda code, s, v: self.force(s, v), self.code, q, qdot)
 
     def static_compression(self, force_n):
         """The compression [m] at which the spring carries ``force_n`` [N] at rest."""
