@@ -254,10 +254,10 @@ def evaluate_samples(study, samples):
         rows.append(row)
         try:
             plant = sample_plant(study, s["values"])
-            geometry = physical_options(plant, options).get("geometry")
-            # statics: no rest inside the stroke raises here, with its reason (in the geometry the runs ride)
-            if geometry and hasattr(plant, "stations"):  # a vehicle's option; a station rests in the notes' one
-                plant.equilibrium_for(lever, geometry)
+            # statics: no rest inside the stroke raises here, with its reason; a vehicle in the geometry its runs ride
+            # (physical_options always gives a vehicle one), a station in the notes' (it has no other)
+            if hasattr(plant, "stations"):
+                plant.equilibrium_for(lever, physical_options(plant, options)["geometry"])
             else:
                 plant.equilibrium_for(lever)
             terrains = _terrains(study, plant, s["values"])
